@@ -17,5 +17,9 @@ const std::vector<ScalarFunction>& migrate_functions();
 const std::vector<ScalarFunction>& refresh_functions();
 const std::vector<ScalarFunction>& mbs_scalar_functions();
 const std::vector<TableFunction>& mbs_table_functions();
+struct DbTableFunction;  // ext/geo_store.hpp: table-valued functions that read the database
+const std::vector<DbTableFunction>& mbs_db_table_functions();
+const std::vector<ScalarFunction>& geo_scalar_functions();
+const std::vector<DbTableFunction>& geo_table_functions();
 
 }  // namespace railcm::ext

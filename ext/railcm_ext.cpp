@@ -8,6 +8,7 @@ SQLITE_EXTENSION_INIT1
 
 #include "core/version.hpp"
 #include "ext/functions.hpp"
+#include "ext/geo_store.hpp"
 
 namespace railcm::ext {
 namespace {
@@ -51,11 +52,17 @@ int register_aggregates(sqlite3* db, const std::vector<AggregateFunction>& table
 
 int register_all(sqlite3* db) {
   for (const auto* table : {&core_functions(), &ts_scalar_functions(), &cm_scalar_functions(), &migrate_functions(),
-                            &refresh_functions(), &mbs_scalar_functions()}) {
+                            &refresh_functions(), &mbs_scalar_functions(),
+                            &geo_scalar_functions()}) {
     if (const int rc = register_scalars(db, *table); rc != SQLITE_OK) return rc;
   }
   for (const auto* table : {&ts_table_functions(), &cm_table_functions(), &mbs_table_functions()}) {
     if (const int rc = register_tables(db, *table); rc != SQLITE_OK) return rc;
+  }
+  for (const auto* table : {&mbs_db_table_functions(), &geo_table_functions()}) {
+    for (const auto& f : *table) {
+      if (const int rc = register_db_table_function(db, &f); rc != SQLITE_OK) return rc;
+    }
   }
   return register_aggregates(db, stats_aggregate_functions());
 }

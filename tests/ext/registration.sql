@@ -131,3 +131,24 @@ PRAGMA trusted_schema = ON;
 SELECT railcm_version() GLOB '[0-9]*.[0-9]*.[0-9]*' AND railcm_version() NOT GLOB '*[^0-9.]*';
 SELECT (SELECT version FROM every_function) = railcm_version();
 SELECT typeof(railcm_version()) = 'text';
+
+-- geo_* (issue 5, docs/geometry.md): all read or write tables, so all are direct-only.
+CREATE TEMP TABLE expected_geo(name TEXT, narg INTEGER);
+INSERT INTO expected_geo VALUES
+  ('geo_load_wheel_set', 0), ('geo_import_wheel_csv', 2),
+  ('geo_store_nominal_crossing', 1), ('geo_store_nominal_crossing', 2),
+  ('geo_import_scan', 3), ('geo_import_scan', 4),
+  ('geo_wheel_z', 2), ('geo_cone_angle', 1),
+  ('geo_transition', 2), ('geo_transition', 3), ('geo_dip_angle', 2), ('geo_dip_angle', 3),
+  ('geo_height_difference', 2), ('geo_height_difference', 3), ('geo_height_difference', 4);
+SELECT coalesce((SELECT 'geo missing or unexpected: ' || group_concat(name || '/' || narg, ', ') FROM (
+  SELECT * FROM (SELECT name, narg FROM expected_geo EXCEPT SELECT name, narg FROM pragma_function_list WHERE name GLOB 'geo_*')
+  UNION ALL
+  SELECT * FROM (SELECT name, narg FROM pragma_function_list WHERE name GLOB 'geo_*' EXCEPT SELECT name, narg FROM expected_geo))), 1);
+SELECT coalesce((SELECT 'geo not direct-only, innocuous or not utf8: ' || group_concat(name || '/' || narg, ', ')
+                 FROM pragma_function_list WHERE name GLOB 'geo_*'
+                 AND ((flags & 0x80000) = 0 OR (flags & 0x200000) <> 0 OR enc <> 'utf8' OR type <> 's')), 1);
+SELECT (SELECT count(*) FROM pragma_function_list WHERE name GLOB 'geo_*') = (SELECT count(*) FROM expected_geo);
+SELECT coalesce((SELECT group_concat(name, ',') FROM pragma_module_list WHERE name GLOB 'geo_*'), '') = 'geo_trajectory';
+SELECT (SELECT group_concat(name || ':' || type || ':' || hidden, ',') FROM pragma_table_xinfo('geo_trajectory'))
+       = 'x:REAL:0,z:REAL:0,rail:TEXT:0,crossing_id::1,wheel_id::1,direction::1';
