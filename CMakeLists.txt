@@ -46,6 +46,10 @@ if(RAILCM_SIM_SOURCES)
 endif()
 add_library(railcm_core INTERFACE)
 target_link_libraries(railcm_core INTERFACE railcm_io railcm_signal railcm_monitor railcm_geo ${RAILCM_SIM})
+if(TARGET railcm_sim)
+  railcm_core_module(calib railcm_sim railcm_io)
+  target_link_libraries(railcm_core INTERFACE railcm_calib)
+endif()
 
 # fixtures/synth: the passage synthesizer (test data with known truth).
 file(GLOB_RECURSE RAILCM_SYNTH_SOURCES CONFIGURE_DEPENDS fixtures/synth/*.cpp)

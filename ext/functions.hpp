@@ -21,5 +21,8 @@ struct DbTableFunction;  // ext/geo_store.hpp: table-valued functions that read 
 const std::vector<DbTableFunction>& mbs_db_table_functions();
 const std::vector<ScalarFunction>& geo_scalar_functions();
 const std::vector<DbTableFunction>& geo_table_functions();
+const std::vector<ScalarFunction>& reference_functions();
+const std::vector<ScalarFunction>& request_functions();
+const std::vector<ScalarFunction>& calibrate_functions();
 
 }  // namespace railcm::ext

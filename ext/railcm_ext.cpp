@@ -56,6 +56,9 @@ int register_all(sqlite3* db) {
                             &geo_scalar_functions()}) {
     if (const int rc = register_scalars(db, *table); rc != SQLITE_OK) return rc;
   }
+  for (const auto* table : {&reference_functions(), &request_functions(), &calibrate_functions()}) {
+    if (const int rc = register_scalars(db, *table); rc != SQLITE_OK) return rc;
+  }
   for (const auto* table : {&ts_table_functions(), &cm_table_functions(), &mbs_table_functions()}) {
     if (const int rc = register_tables(db, *table); rc != SQLITE_OK) return rc;
   }

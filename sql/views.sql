@@ -111,3 +111,112 @@ SELECT a.alert_id, a.crossing_id, r.name AS rule, r.kind, r.metric, a.severity,
 FROM alerts AS a LEFT JOIN alert_rules AS r USING (rule_id)
 WHERE a.closed_at IS NULL
 ORDER BY a.opened_at DESC;
+
+-- Reference simulations against measurements (issue 6; the paper's Figures 21 and 22 as a table):
+-- one row per crossing and parameter set ('nominal', 'calibrated') of mbs_runs, the simulated
+-- mean, min and max of the peaks of u, v, a and of C_{1-0.2 m,γ} over the wheel profiles, beside
+-- the same over the 20 measured passages nearest the dominant speed (X2 cabin-car bogie measured,
+-- not saturated). SI units: m, m/s, m/s².
+DROP VIEW IF EXISTS v_reference_comparison;
+CREATE VIEW v_reference_comparison AS
+WITH ranked AS (
+  SELECT p.crossing_id, m.speed, m.peak_u, m.peak_v, m.peak_a, m.c_u, m.c_v, m.c_a,
+         row_number() OVER (PARTITION BY p.crossing_id ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS nearness
+  FROM passages AS p
+  JOIN passage_metrics AS m USING (passage_id)
+  JOIN crossings AS c USING (crossing_id)
+  WHERE m.saturated = 0 AND m.c_v IS NOT NULL AND m.peak_u IS NOT NULL AND m.speed IS NOT NULL
+),
+measured AS (
+  SELECT crossing_id, count(*) AS passages, avg(speed) AS speed,
+         avg(peak_u) AS peak_u_mean, min(peak_u) AS peak_u_min, max(peak_u) AS peak_u_max,
+         avg(peak_v) AS peak_v_mean, min(peak_v) AS peak_v_min, max(peak_v) AS peak_v_max,
+         avg(peak_a) AS peak_a_mean, min(peak_a) AS peak_a_min, max(peak_a) AS peak_a_max,
+         avg(c_u) AS c_u_mean, min(c_u) AS c_u_min, max(c_u) AS c_u_max,
+         avg(c_v) AS c_v_mean, min(c_v) AS c_v_min, max(c_v) AS c_v_max,
+         avg(c_a) AS c_a_mean, min(c_a) AS c_a_min, max(c_a) AS c_a_max
+  FROM ranked WHERE nearness <= 20 GROUP BY crossing_id
+),
+simulated AS (
+  SELECT crossing_id, parameter_set, count(*) AS runs, avg(speed) AS speed, avg(q_max) AS q_max_mean,
+         avg(peak_u) AS peak_u_mean, min(peak_u) AS peak_u_min, max(peak_u) AS peak_u_max,
+         avg(peak_v) AS peak_v_mean, min(peak_v) AS peak_v_min, max(peak_v) AS peak_v_max,
+         avg(peak_a) AS peak_a_mean, min(peak_a) AS peak_a_min, max(peak_a) AS peak_a_max,
+         avg(c_u) AS c_u_mean, min(c_u) AS c_u_min, max(c_u) AS c_u_max,
+         avg(c_v) AS c_v_mean, min(c_v) AS c_v_min, max(c_v) AS c_v_max,
+         avg(c_a) AS c_a_mean, min(c_a) AS c_a_min, max(c_a) AS c_a_max
+  FROM mbs_runs GROUP BY crossing_id, parameter_set
+)
+SELECT s.crossing_id, s.parameter_set, s.runs, coalesce(m.passages, 0) AS measured_passages,
+       s.speed AS simulated_speed, m.speed AS measured_speed, s.q_max_mean AS simulated_q_max_mean,
+       m.peak_u_mean AS measured_peak_u_mean, s.peak_u_mean AS simulated_peak_u_mean, m.peak_u_min AS measured_peak_u_min, s.peak_u_min AS simulated_peak_u_min, m.peak_u_max AS measured_peak_u_max, s.peak_u_max AS simulated_peak_u_max,
+       m.peak_v_mean AS measured_peak_v_mean, s.peak_v_mean AS simulated_peak_v_mean, m.peak_v_min AS measured_peak_v_min, s.peak_v_min AS simulated_peak_v_min, m.peak_v_max AS measured_peak_v_max, s.peak_v_max AS simulated_peak_v_max,
+       m.peak_a_mean AS measured_peak_a_mean, s.peak_a_mean AS simulated_peak_a_mean, m.peak_a_min AS measured_peak_a_min, s.peak_a_min AS simulated_peak_a_min, m.peak_a_max AS measured_peak_a_max, s.peak_a_max AS simulated_peak_a_max,
+       m.c_u_mean AS measured_c_u_mean, s.c_u_mean AS simulated_c_u_mean, m.c_u_min AS measured_c_u_min, s.c_u_min AS simulated_c_u_min, m.c_u_max AS measured_c_u_max, s.c_u_max AS simulated_c_u_max,
+       m.c_v_mean AS measured_c_v_mean, s.c_v_mean AS simulated_c_v_mean, m.c_v_min AS measured_c_v_min, s.c_v_min AS simulated_c_v_min, m.c_v_max AS measured_c_v_max, s.c_v_max AS simulated_c_v_max,
+       m.c_a_mean AS measured_c_a_mean, s.c_a_mean AS simulated_c_a_mean, m.c_a_min AS measured_c_a_min, s.c_a_min AS simulated_c_a_min, m.c_a_max AS measured_c_a_max, s.c_a_max AS simulated_c_a_max
+FROM simulated AS s
+LEFT JOIN measured AS m USING (crossing_id)
+ORDER BY s.crossing_id, s.parameter_set;
+
+-- Indicators against Q_max over the reference runs (the paper's Figures 15, 16 and 23 numbers):
+-- for γ = u, v, a of C_{1-0.2 m,γ} and of the peaks, the Pearson coefficient with Q_max and the
+-- linear-regression mean error (mean of |Q − Q̂| / |Q̂|, Q̂ = a + b x the least-squares line of
+-- Q_max on the indicator, as stats_linreg_error), per parameter set, over all crossings
+-- (scope 'all', crossing_id NULL) and within each crossing (scope 'crossing'). NULL where the
+-- indicator does not vary. Written with sums, in two passes, so that it needs no extension.
+DROP VIEW IF EXISTS v_indicator_correlation;
+CREATE VIEW v_indicator_correlation AS
+WITH points AS (
+  SELECT crossing_id, parameter_set, 'peak_u' AS indicator, peak_u AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'peak_v' AS indicator, peak_v AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'peak_a' AS indicator, peak_a AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'c_u' AS indicator, c_u AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'c_v' AS indicator, c_v AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'c_a' AS indicator, c_a AS x, q_max AS y FROM mbs_runs
+),
+scoped AS (
+  SELECT 'all' AS scope, NULL AS crossing_id, parameter_set, indicator, x, y FROM points
+  WHERE x IS NOT NULL AND y IS NOT NULL
+  UNION ALL
+  SELECT 'crossing', crossing_id, parameter_set, indicator, x, y FROM points WHERE x IS NOT NULL AND y IS NOT NULL
+),
+means AS (
+  SELECT scope, crossing_id, parameter_set, indicator, count(*) AS n, avg(x) AS mx, avg(y) AS my
+  FROM scoped GROUP BY scope, crossing_id, parameter_set, indicator
+),
+moments AS (
+  SELECT s.scope, s.crossing_id, s.parameter_set, s.indicator, m.n, m.mx, m.my,
+         sum((s.x - m.mx) * (s.x - m.mx)) AS sxx, sum((s.y - m.my) * (s.y - m.my)) AS syy,
+         sum((s.x - m.mx) * (s.y - m.my)) AS sxy
+  FROM scoped AS s
+  JOIN means AS m ON m.scope = s.scope AND m.crossing_id IS s.crossing_id AND m.parameter_set = s.parameter_set
+                 AND m.indicator = s.indicator
+  GROUP BY s.scope, s.crossing_id, s.parameter_set, s.indicator
+),
+fits AS (
+  -- "Does not vary": a spread below 1e-9 of the mean (rounding of equal values).
+  SELECT *, CASE WHEN n >= 2 AND sxx > 1e-18 * n * mx * mx THEN sxy / sxx END AS slope FROM moments
+),
+errors AS (
+  SELECT f.scope, f.crossing_id, f.parameter_set, f.indicator,
+         avg(abs(s.y - (f.my + f.slope * (s.x - f.mx))) / abs(f.my + f.slope * (s.x - f.mx))) AS mean_error
+  FROM fits AS f
+  JOIN scoped AS s ON s.scope = f.scope AND s.crossing_id IS f.crossing_id AND s.parameter_set = f.parameter_set
+                  AND s.indicator = f.indicator
+  WHERE f.slope IS NOT NULL
+  GROUP BY f.scope, f.crossing_id, f.parameter_set, f.indicator
+)
+SELECT f.scope, f.crossing_id, f.parameter_set, f.indicator, f.n,
+       CASE WHEN f.slope IS NOT NULL AND f.syy > 1e-18 * f.n * f.my * f.my THEN f.sxy / sqrt(f.sxx * f.syy) END AS pearson,
+       e.mean_error AS linreg_mean_error,
+       f.slope, f.my - f.slope * f.mx AS intercept
+FROM fits AS f
+LEFT JOIN errors AS e ON e.scope = f.scope AND e.crossing_id IS f.crossing_id AND e.parameter_set = f.parameter_set
+                     AND e.indicator = f.indicator
+ORDER BY f.scope, f.crossing_id, f.parameter_set, f.indicator;

@@ -1,0 +1,49 @@
+// The long-running mbs_* procedures (mbs_reference, mbs_calibrate) as functions that the SQL
+// entry points and the request queue (mbs_process_requests) share: they run on all cores, write
+// each finished piece in its own transaction (a kill loses nothing finished), report progress
+// into mbs_requests when working for a request, and stop on sqlite3_interrupt.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <string_view>
+
+#include "ext/sql_function.hpp"
+
+namespace railcm::ext {
+
+// Version of the reference and calibration procedures; part of mbs_runs.code_version, so
+// that a change of method recomputes stored runs.
+inline constexpr int kReferenceMethodVersion = 1;
+std::string reference_code_version();
+
+// mbs_reference's work; returns its JSON summary. request_id > 0: progress goes to that
+// mbs_requests row (done/total), in the transaction of each finished run.
+std::string run_reference(const Call& call, sqlite3* db, const std::string& crossing_id, std::string_view options,
+                          long long request_id);
+// mbs_calibrate's work (ext/mbs_calibrate.cpp); same conventions.
+std::string run_calibration(const Call& call, sqlite3* db, const std::string& crossing_id, std::string_view options,
+                            long long request_id);
+
+// UPDATE mbs_requests SET done, total, updated_at (no transaction of its own; no-op for id <= 0).
+void report_progress(const Call& call, sqlite3* db, long long request_id, long long done, long long total);
+
+// True when sqlite3_interrupt was called on db while our statement runs.
+bool interrupted(sqlite3* db);
+
+// Runs work(i) for i in [0, n) on up to `threads` threads. The calling thread calls
+// finished(i) for each item as it completes (in completion order) and polls stop() meanwhile;
+// once stop() is true, no new item starts. If finished() throws, the workers are stopped and
+// joined and the exception propagates. Returns false when stopped before all items ran.
+bool parallel_for_each(size_t n, unsigned threads, const std::function<void(size_t)>& work,
+                       const std::function<void(size_t)>& finished, const std::function<bool()>& stop);
+
+// Threads to use: `requested` (0: all cores), at most 64 and at most n.
+unsigned worker_threads(long long requested, size_t n);
+
+double unix_now();
+
+// Refuses inside an open transaction or a writing statement (the procedures commit per piece).
+void require_autocommit(const Call& call, sqlite3* db);
+
+}  // namespace railcm::ext
