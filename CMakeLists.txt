@@ -68,6 +68,17 @@ if(RAILCM_SYNTH_SOURCES)
   endforeach()
 endif()
 
+# fixtures/geometry: the scanner-like point-cloud generator and the fixture crossings (issue 5),
+# library railcm_geofix and CLI railcm-geometry.
+file(GLOB RAILCM_GEOFIX_SOURCES CONFIGURE_DEPENDS fixtures/geometry/*.cpp)
+list(FILTER RAILCM_GEOFIX_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
+if(RAILCM_GEOFIX_SOURCES)
+  add_library(railcm_geofix STATIC ${RAILCM_GEOFIX_SOURCES})
+  target_link_libraries(railcm_geofix PUBLIC railcm_geo)
+  add_executable(railcm-geometry fixtures/geometry/railcm_geometry_main.cpp)
+  target_link_libraries(railcm-geometry PRIVATE railcm_geofix)
+endif()
+
 # sql/migrations/*.sql and sql/views.sql are compiled into the extension (railcm_migrate()).
 file(GLOB RAILCM_MIGRATIONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sql/migrations/*.sql)
 list(SORT RAILCM_MIGRATIONS)
@@ -98,4 +109,16 @@ target_compile_options(railcm PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninit
 
 enable_testing()
 add_subdirectory(tests)
+# Geometry tests use the fixture generator; the 7 x 19 simulation study (tests/core/geo/*.cc, not
+# globbed into railcm_geo_tests) is labelled slow: Release only.
+if(TARGET railcm_geofix AND TARGET railcm_geo_tests)
+  target_link_libraries(railcm_geo_tests PRIVATE railcm_geofix)
+endif()
+file(GLOB RAILCM_GEO_STUDY CONFIGURE_DEPENDS tests/core/geo/*.cc)
+if(RAILCM_GEO_STUDY AND TARGET railcm_geofix AND TARGET railcm_sim)
+  include(GoogleTest)
+  add_executable(railcm_geo_study_tests ${RAILCM_GEO_STUDY})
+  target_link_libraries(railcm_geo_study_tests PRIVATE railcm_geofix railcm_sim GTest::gtest_main)
+  gtest_discover_tests(railcm_geo_study_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "core\\;geo\\;slow")
+endif()
 add_subdirectory(bench)

@@ -1,0 +1,119 @@
+// The scanner-like generator and the fixture crossings: scans as issue 5 asks for them
+// (rotation <= 5 deg per axis, noise 0.035 mm, outliers, >= 5 % holes, 1.8-2.7 m long) and the
+// degraded panels ranked as in the paper, with the severities of fixtures/crossings.csv.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "core/geo/crossing_profiles.hpp"
+#include "fixtures/geometry/fixture_crossings.hpp"
+#include "fixtures/geometry/scan_generator.hpp"
+
+namespace railcm::geofix {
+namespace {
+
+TEST(FixtureScan, NoiseRotationHolesAndOutliersAsSpecified) {
+  FixtureCrossing f;
+  ASSERT_TRUE(find_fixture_crossing("NOMINAL", f).ok());
+  ScanSpec spec = f.scan;
+  spec.x_begin = 0.6;  // a short stretch of flat nose and wing top is enough here
+  spec.x_end = 1.2;
+  spec.seed = 7;
+  GeneratedScan scan;
+  ASSERT_TRUE(generate_scan(f.geometry, spec, scan).ok());
+  for (double a : scan.angles) EXPECT_LE(std::abs(a), 5.0 * M_PI / 180.0);
+  EXPECT_GE(scan.hole_fraction, 0.05);
+  // Back to the track frame with the generator's transform: heights on the flat tops scatter
+  // by the noise alone; outliers are 2..10 mm off.
+  const auto& R = scan.rotation;
+  double sum = 0, sum2 = 0;
+  long long flat = 0, far = 0;
+  for (size_t p = 0; p < scan.cloud.size(); ++p) {
+    const double d[3] = {scan.cloud.x[p] - scan.origin[0], scan.cloud.y[p] - scan.origin[1], scan.cloud.z[p] - scan.origin[2]};
+    double t[3];
+    for (int i = 0; i < 3; ++i) t[i] = R[size_t(i * 3)] * d[0] + R[size_t(i * 3 + 1)] * d[1] + R[size_t(i * 3 + 2)] * d[2];
+    geo::RailPart part;
+    const double truth = geo::crossing_height(f.geometry, t[0], t[1], part);
+    if (!std::isfinite(truth)) continue;
+    const double e = t[2] - truth;
+    if (std::abs(e) > 1.5e-3) {
+      ++far;
+      continue;
+    }
+    geo::RailPart pa;
+    const double slope = (geo::crossing_height(f.geometry, t[0], t[1] + 1e-3, pa) - truth) / 1e-3;
+    if (truth != 0.0 || slope != 0.0) continue;
+    sum += e;
+    sum2 += e * e;
+    ++flat;
+  }
+  ASSERT_GT(flat, 10000);
+  const double sd = std::sqrt(sum2 / double(flat) - (sum / double(flat)) * (sum / double(flat)));
+  EXPECT_NEAR(sd, spec.noise, 0.1 * spec.noise) << "height noise on the flat tops";
+  EXPECT_NEAR(double(far), double(scan.outliers), 0.1 * double(scan.outliers) + 5) << "outliers 2..10 mm off";
+  EXPECT_NEAR(double(scan.outliers) / double(scan.cloud.size()), spec.outlier_share, 0.3 * spec.outlier_share);
+}
+
+// fixtures/crossings.csv: crossing_id -> degradation (the synthesizer's ranking).
+std::map<std::string, double> catalogue_severities() {
+  std::string path = __FILE__;
+  path = path.substr(0, path.rfind("/tests/")) + "/fixtures/crossings.csv";
+  std::ifstream in(path);
+  std::map<std::string, double> out;
+  std::string line;
+  std::getline(in, line);
+  std::istringstream head(line);
+  std::string field;
+  int column = 0, wanted = -1;
+  while (std::getline(head, field, ',')) {
+    if (field == "degradation") wanted = column;
+    ++column;
+  }
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string id;
+    std::getline(row, id, ',');
+    for (int c = 1; std::getline(row, field, ','); ++c)
+      if (c == wanted) out[id] = std::stod(field);
+  }
+  return out;
+}
+
+TEST(FixtureScan, SevenCrossingsRankedAsInThePaper) {
+  const auto& list = fixture_crossings();
+  ASSERT_EQ(list.size(), 7u);
+  EXPECT_EQ(list[0].id, "NOMINAL");
+  EXPECT_EQ(list[0].severity, 0.0);
+  const auto severities = catalogue_severities();
+  ASSERT_EQ(severities.size(), 6u) << "fixtures/crossings.csv not found or changed";
+  std::map<std::string, double> difference;
+  for (const FixtureCrossing& c : list) {
+    const double length = c.scan.x_end - c.scan.x_begin;
+    EXPECT_GE(length, 1.8) << c.id;
+    EXPECT_LE(length, 2.7) << c.id;
+    EXPECT_LT(c.scan.x_begin, c.geometry.knuckle_x()) << c.id << ": the scan begins ahead of the knuckle";
+    if (c.id != "NOMINAL") {
+      ASSERT_TRUE(severities.count(c.id)) << c.id;
+      EXPECT_EQ(c.severity, severities.at(c.id)) << c.id;
+    }
+    EXPECT_TRUE(c.direction == "facing" || c.direction == "trailing");
+    // Nose-wing height difference at 500 mm at the cone-angle reference points (the paper's Figure 5).
+    geo::CrossingProfiles p;
+    ASSERT_TRUE(geo::sample_crossing_profiles(c.geometry, 0.4, 0.6, 0.01, -0.08, 0.08, 1e-4, p).ok());
+    ASSERT_TRUE(geo::nose_wing_height_difference(p, 0.5, -0.025, 0.055, difference[c.id]).ok()) << c.id;
+  }
+  // HO 22A hardly changed, VAD 131 severely degraded: the height difference grows with severity,
+  // and VAD 131's exceeds HO 22A's by about 1 mm (the paper: 4.5 vs 3.5 mm).
+  for (const FixtureCrossing& a : list)
+    for (const FixtureCrossing& b : list)
+      if (a.severity < b.severity) EXPECT_LT(difference[a.id], difference[b.id]) << a.id << " vs " << b.id;
+  EXPECT_NEAR(difference["VAD 131"] - difference["HO 22A"], 1.0e-3, 0.15e-3);
+  EXPECT_LT(difference["HO 22A"] - difference["NOMINAL"], 0.2e-3) << "HO 22A hardly changed";
+}
+
+}  // namespace
+}  // namespace railcm::geofix
