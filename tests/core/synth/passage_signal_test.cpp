@@ -81,12 +81,53 @@ TEST(PassageSignal, TruthOnTheOutputGridEqualsTheModel) {
   PassageModel model;
   ASSERT_TRUE(PassageModel::build(spec, model).ok());
   ASSERT_EQ(p.displacement.size(), model.n_samples);
+  // The grid evaluation runs the influence line by a recurrence re-anchored every 64 samples
+  // (passage_model.cpp), a single point by exp/cos/sin: they agree to rounding (1e-12 of peak).
+  const double pu = max_abs(p.displacement), pv = max_abs(p.velocity), pa = max_abs(p.accel_true);
   for (int i : {0, 3000, 4321, model.n_samples - 1}) {
     Vec u, v, a;
     model.evaluate(i / spec.fs, 1.0, 1, &u, &v, &a);
-    EXPECT_DOUBLE_EQ(p.displacement[i], u[0]);
-    EXPECT_DOUBLE_EQ(p.velocity[i], v[0]);
-    EXPECT_DOUBLE_EQ(p.accel_true[i], a[0]);
+    EXPECT_NEAR(p.displacement[i], u[0], 1e-12 * pu);
+    EXPECT_NEAR(p.velocity[i], v[0], 1e-12 * pv);
+    EXPECT_NEAR(p.accel_true[i], a[0], 1e-12 * pa);
+  }
+}
+
+// The quasi-static part on a whole grid (the recurrence) against the closed-form influence
+// line summed axle by axle (winkler_influence.cpp), with a speed drift so that xi is a true
+// quadratic in time.
+TEST(PassageSignal, GridEvaluationEqualsTheClosedFormInfluenceLine) {
+  for (const char* support : {"stiff", "soft"}) {
+    PassageSpec spec;
+    spec.support = support;
+    spec.speed_drift = 0.03;
+    spec.speed = 47;
+    PassageModel model;
+    ASSERT_TRUE(PassageModel::build(spec, model).ok());
+    const double dt = 1.0 / (8 * spec.fs);
+    const int n = static_cast<int>(model.duration / dt);
+    Vec u, v, a;
+    model.evaluate(0.0, dt, n, &u, &v, &a, /*include_impacts=*/false);
+    double eu = 0, ev = 0, ea = 0;
+    for (int k = 0; k < n; k += 7) {
+      const double t = k * dt, speed = model.motion.speed(t);
+      double ru = 0, rv = 0, ra = 0;
+      for (const auto& axle : model.layout.axles) {
+        const double xi = model.motion.front_past_sensor(t) - axle.offset;
+        if (std::abs(xi) > influence_cutoff_distance(model.support)) continue;
+        double e0, e1, e2;
+        eta_with_derivatives(model.support, xi, e0, e1, e2);
+        ru -= axle.load * e0;
+        rv -= axle.load * e1 * speed;
+        ra -= axle.load * (e2 * speed * speed + e1 * model.motion.acceleration);
+      }
+      eu = std::max(eu, std::abs(u[k] - ru));
+      ev = std::max(ev, std::abs(v[k] - rv));
+      ea = std::max(ea, std::abs(a[k] - ra));
+    }
+    EXPECT_LT(eu, 1e-12 * max_abs(u)) << support;
+    EXPECT_LT(ev, 1e-12 * max_abs(v)) << support;
+    EXPECT_LT(ea, 1e-12 * max_abs(a)) << support;
   }
 }
 
