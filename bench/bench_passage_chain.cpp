@@ -24,6 +24,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <numbers>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -301,9 +302,9 @@ int run_core(const std::vector<Blob>& blobs) {
 
 // Where the time goes: the steps of compute_passage_metrics called one by one through the public
 // core API, each timed, summed over the passages. "reconstruction" is reconstruct_motion whole;
-// the rows under it re-run its parts (bogie detection, the 100 Hz low-pass before decimation,
+// the rows under it re-run its parts (bogie detection, the 50 Hz low-pass before decimation,
 // the two full-rate integrations at the chosen cut-off) so that the f_hp optimisation on the
-// 250 Hz copy is what remains.
+// 125 Hz copy is what remains.
 std::map<std::string, double> run_stages(const std::vector<Blob>& blobs) {
   using clock = std::chrono::steady_clock;
   std::map<std::string, double> t;
@@ -334,9 +335,15 @@ std::map<std::string, double> run_stages(const std::vector<Blob>& blobs) {
     if (layout.cabin_bogie < 0 || !reconstructed) continue;
     const auto& cabin = motion.bogies[static_cast<size_t>(layout.cabin_bogie)];
     railcm::Vec low;
-    railcm::lowpass(accel, fs, railcm::kPeakLowpass, 4, low);
-    railcm::lowpass(motion.displacement, fs, railcm::kPeakLowpass, 4, low);
-    railcm::lowpass(motion.velocity, fs, railcm::kPeakLowpass, 4, low);
+    // As compute_passage_metrics: the window and a margin of 50 time constants.
+    const double margin = railcm::kMarginTimeConstants /
+                              (2.0 * std::numbers::pi * railcm::kPeakLowpass * std::sin(std::numbers::pi / 8.0)) + 1.0 / fs;
+    const auto n = static_cast<double>(accel.size());
+    const auto s0 = static_cast<Eigen::Index>(std::clamp(std::ceil((cabin.t0 - margin) * fs), 0.0, n));
+    const auto s1 = static_cast<Eigen::Index>(std::clamp(std::ceil((cabin.t1 + margin) * fs), 0.0, n));
+    railcm::lowpass(accel.segment(s0, s1 - s0), fs, railcm::kPeakLowpass, 4, low);
+    railcm::lowpass(motion.displacement.segment(s0, s1 - s0), fs, railcm::kPeakLowpass, 4, low);
+    railcm::lowpass(motion.velocity.segment(s0, s1 - s0), fs, railcm::kPeakLowpass, 4, low);
     lap("peaks (3 low-passes)", since);
     railcm::Indicators c;
     railcm::indicators(accel, fs, v, railcm::kIndicatorLambdaLong, railcm::kIndicatorLambdaShort, cabin.t0, cabin.t1, c);
@@ -347,14 +354,16 @@ std::map<std::string, double> run_stages(const std::vector<Blob>& blobs) {
     std::vector<railcm::BogiePassage> bogies;
     railcm::detect_bogies(accel, fs, v, railcm::kX2AxleSpacing, bogies);
     lap("  bogie detection", since);
-    railcm::lowpass(accel, fs, 0.4 * 250.0, 4, low);
-    lap("  100 Hz low-pass", since);
-    railcm::integrate_fd(accel, fs, 2, motion.f_highpass, 4, low);
-    railcm::integrate_fd(accel, fs, 1, motion.f_highpass, 4, low);
+    railcm::lowpass(accel, fs, 0.4 * 125.0, 4, low);
+    lap("  50 Hz low-pass", since);
+    railcm::SpectralIntegrator integrator;
+    integrator.prepare(accel, fs, motion.f_highpass, 4);
+    integrator.integrate(2, motion.f_highpass, low);
+    integrator.integrate(1, motion.f_highpass, low);
     lap("  full-rate integrations", since);
   }
   t["  f_hp optimisation (rest)"] =
-      t["reconstruction"] - t["  bogie detection"] - t["  100 Hz low-pass"] - t["  full-rate integrations"];
+      t["reconstruction"] - t["  bogie detection"] - t["  50 Hz low-pass"] - t["  full-rate integrations"];
   return t;
 }
 

@@ -35,7 +35,9 @@ X2_POWER_CAR, X2_POWER_TO_COACH, X2_WITHIN_CAR, X2_BETWEEN_CARS = 8.975, 8.0125,
 LAYOUT_TOLERANCE, END_CLEARANCE = 0.07, 9.0
 # core/monitor/motion_reconstruction.*
 MIN_REST_GAP, REST_HALF, END_REST_DISTANCE, END_REST_SPACING, FLAT_HALF = 12.0, 0.5, 9.0, 4.0, 4.0
-MIN_HP, MAX_HP, GRID, GOLDEN_STEPS, INTEGRATION_ORDER, FLAT_WEIGHT, OPT_RATE = 0.1, 2.0, 10, 6, 4, 3.0, 250.0
+MIN_HP, MAX_HP, GRID, GOLDEN_STEPS, INTEGRATION_ORDER, FLAT_WEIGHT, OPT_RATE = 0.1, 2.0, 10, 6, 4, 3.0, 125.0
+SEARCH_PADDING = 8.0  # time constants of padding while searching f_hp (the final integration: 20)
+MARGIN_TIME_CONSTANTS = 50.0  # indicator.hpp: window + margin processed for C and the peaks
 # core/monitor/indicator.hpp, passage_metrics.hpp, saturation.hpp
 LAMBDA1, LAMBDA2, INDICATOR_ORDER = 1.0, 0.2, 4
 MIN_PASSAGE_SECONDS, MIN_TRAIN_SPEED, MAX_TRAIN_SPEED = 1.0, 5.0, 110.0
@@ -79,9 +81,9 @@ def fft_plan_length(n):
             return length
 
 
-def integrate_fd_padding(n, fs, f_hp, order):
+def integrate_fd_padding(n, fs, f_hp, order, time_constants=20.0):
     tau = 1.0 / (2.0 * math.pi * f_hp * math.sin(math.pi / (2.0 * order)))
-    wanted = max(20.0 * tau * fs, 3.0 * fs / f_hp)
+    wanted = max(time_constants * tau * fs, 3.0 * fs / f_hp)
     return int(math.ceil(min(wanted, max(4.0 * n, 65536.0))))
 
 
@@ -107,11 +109,15 @@ def _bins(length, fs):
     return tan_f, 2.0 * np.pi * f
 
 
-def integrate_fd(x, fs, times, f_hp, order):
-    """core/signal/integrate.cpp: odd reflections about robust end levels (repeated when the
-    padding exceeds the record), a raised-cosine bridge, rfft, G(f)/(i 2 pi f)^times, irfft."""
+def integrate_fd(x, fs, times, f_hp, order, time_constants=20.0):
+    return integrate_prepared(prepare_integration(x, fs, f_hp, order, time_constants), times, f_hp)
+
+
+def prepare_integration(x, fs, f_hp, order, time_constants=20.0):
+    """core/signal/integrate.cpp SpectralIntegrator::prepare: odd reflections about robust end
+    levels (repeated when the padding exceeds the record), a raised-cosine bridge, rfft."""
     n = x.size
-    pad = integrate_fd_padding(n, fs, f_hp, order)
+    pad = integrate_fd_padding(n, fs, f_hp, order, time_constants)
     length = fft_plan_length(n + 2 * pad + 64)
     extended = n + 2 * pad
     bridge = length - extended
@@ -138,7 +144,13 @@ def integrate_fd(x, fs, times, f_hp, order):
     a, b = ext[extended - 1], ext[0]
     ext[extended:] = a + (b - a) * (0.5 * (1.0 - np.cos(np.pi * j / (bridge + 1))))
 
-    spectrum = sfft.rfft(ext)
+    return dict(spectrum=sfft.rfft(ext), fs=fs, order=order, n=n, pad=pad, length=length)
+
+
+def integrate_prepared(prepared, times, f_hp):
+    """SpectralIntegrator::integrate: G(f)/(i 2 pi f)^times, irfft."""
+    fs, order, n, pad, length = (prepared[k] for k in ('fs', 'order', 'n', 'pad', 'length'))
+    spectrum = prepared['spectrum'].copy()
     tan_f, omega = _bins(length, fs)
     ratio = math.tan(math.pi * f_hp / fs) / tan_f
     r2 = ratio * ratio
@@ -562,7 +574,8 @@ def reconstruct_motion(accel, fs, speed, axle_spacing=X2_AXLE_SPACING):
         raise ChainError('no at-rest point inside the signal')
 
     def evaluate(log_f):
-        return objective(integrate_fd(coarse, rate, 2, math.exp(log_f), INTEGRATION_ORDER), layout, rate)
+        u = integrate_fd(coarse, rate, 2, math.exp(log_f), INTEGRATION_ORDER, SEARCH_PADDING)
+        return objective(u, layout, rate)
 
     lo, hi = math.log(MIN_HP), math.log(min(MAX_HP, 0.2 * rate))
     dl = (hi - lo) / (GRID - 1)
@@ -588,8 +601,9 @@ def reconstruct_motion(accel, fs, speed, axle_spacing=X2_AXLE_SPACING):
     if min(jc, jd) < best_j:
         f_hp = math.exp(c if jc < jd else d)
 
-    displacement = integrate_fd(detrended, fs, 2, f_hp, INTEGRATION_ORDER)
-    velocity = integrate_fd(detrended, fs, 1, f_hp, INTEGRATION_ORDER)
+    prepared = prepare_integration(detrended, fs, f_hp, INTEGRATION_ORDER)
+    displacement = integrate_prepared(prepared, 2, f_hp)
+    velocity = integrate_prepared(prepared, 1, f_hp)
     points, _ = layout_at(rest, [], fs, speed, n)
     displacement, velocity = remove_baseline(points, levels_of(displacement, points), fs, displacement, velocity)
     return dict(displacement=displacement, velocity=velocity, f_highpass=f_hp, rest_times=rest,
@@ -671,19 +685,35 @@ def passage_metrics(accel, fs, range_g):
         return m
     t0, t1 = m['t0'], m['t1']
     fc = min(PEAK_LOWPASS, 0.45 * fs)
-    m['peak_a'] = peak_in(lowpass(accel, fs, fc), fs, t0, t1)
+    # Peaks and indicators: only the window and a margin of 50 of the slowest time constants.
+    i0 = int(min(max(math.ceil(t0 * fs), 0), n))
+    i1 = int(min(max(math.ceil(t1 * fs), 0), n))
+    margin = MARGIN_TIME_CONSTANTS / (2.0 * math.pi * fc * math.sin(math.pi / 8.0)) + 1.0 / fs
+    s0 = int(min(max(math.ceil((t0 - margin) * fs), 0), n))
+    s1 = int(min(max(math.ceil((t1 + margin) * fs), 0), n))
+    m['peak_a'] = float(np.abs(lowpass(accel[s0:s1], fs, fc)[i0 - s0:i1 - s0]).max())
     if motion is not None:
         u = motion['displacement']
-        m['peak_u'] = peak_in(lowpass(u, fs, fc), fs, t0, t1)
-        m['peak_v'] = peak_in(lowpass(motion['velocity'], fs, fc), fs, t0, t1)
-        i0 = int(min(max(math.ceil(t0 * fs - 1e-9), 0), n))
-        i1 = int(min(max(math.ceil(t1 * fs - 1e-9), 0), n))
-        m['peak_u_raw'] = float(np.abs(u[i0:max(i0, i1)]).max())
-    band = bandpass(accel, fs, v / LAMBDA1, v / LAMBDA2, INDICATOR_ORDER)
-    m['c_a'] = windowed_rms(band, fs, t0, t1)
+        m['peak_u'] = float(np.abs(lowpass(u[s0:s1], fs, fc)[i0 - s0:i1 - s0]).max())
+        m['peak_v'] = float(np.abs(lowpass(motion['velocity'][s0:s1], fs, fc)[i0 - s0:i1 - s0]).max())
+        j0 = int(min(max(math.ceil(t0 * fs - 1e-9), 0), n))
+        j1 = int(min(max(math.ceil(t1 * fs - 1e-9), 0), n))
+        m['peak_u_raw'] = float(np.abs(u[j0:max(j0, j1)]).max())
+    j0 = int(min(max(math.ceil(t0 * fs - 1e-9), 0), n))
+    j1 = int(min(max(math.ceil(t1 * fs - 1e-9), 0), n))
     f_int = 0.5 * v / LAMBDA1
-    m['c_v'] = windowed_rms(integrate_fd(band, fs, 1, f_int, INDICATOR_ORDER), fs, t0, t1)
-    m['c_u'] = windowed_rms(integrate_fd(band, fs, 2, f_int, INDICATOR_ORDER), fs, t0, t1)
+    tau = 1.0 / (2.0 * math.pi * f_int * math.sin(math.pi / (2.0 * INDICATOR_ORDER)))
+    margin = int(math.ceil(MARGIN_TIME_CONSTANTS * tau * fs))
+    s0, s1 = max(0, j0 - margin), min(n, j1 + margin)
+    band = bandpass(accel[s0:s1], fs, v / LAMBDA1, v / LAMBDA2, INDICATOR_ORDER)
+
+    def rms(x):
+        seg = x[j0 - s0:j1 - s0]
+        return math.sqrt((seg @ seg) / seg.size)
+    m['c_a'] = rms(band)
+    prepared = prepare_integration(band, fs, f_int, INDICATOR_ORDER)
+    m['c_v'] = rms(integrate_prepared(prepared, 1, f_int))
+    m['c_u'] = rms(integrate_prepared(prepared, 2, f_int))
     return m
 
 
@@ -731,28 +761,38 @@ def stage_times(rows):
         if cabin < 0:
             continue
         fc = min(PEAK_LOWPASS, 0.45 * fs)
-        lowpass(accel, fs, fc)
-        lowpass(motion['displacement'], fs, fc)
-        lowpass(motion['velocity'], fs, fc)
-        since = lap('peaks (3 low-passes)', since)
         half = 0.5 * BOGIE_WINDOW / v
         tc = motion['t_center'][cabin]
-        band = bandpass(accel, fs, v / LAMBDA1, v / LAMBDA2, INDICATOR_ORDER)
-        windowed_rms(band, fs, tc - half, tc + half)
-        windowed_rms(integrate_fd(band, fs, 1, 0.5 * v / LAMBDA1, INDICATOR_ORDER), fs, tc - half, tc + half)
-        windowed_rms(integrate_fd(band, fs, 2, 0.5 * v / LAMBDA1, INDICATOR_ORDER), fs, tc - half, tc + half)
+        n = accel.size
+        margin = MARGIN_TIME_CONSTANTS / (2.0 * math.pi * fc * math.sin(math.pi / 8.0)) + 1.0 / fs
+        s0 = int(min(max(math.ceil((tc - half - margin) * fs), 0), n))
+        s1 = int(min(max(math.ceil((tc + half + margin) * fs), 0), n))
+        lowpass(accel[s0:s1], fs, fc)
+        lowpass(motion['displacement'][s0:s1], fs, fc)
+        lowpass(motion['velocity'][s0:s1], fs, fc)
+        since = lap('peaks (3 low-passes)', since)
+        f_int = 0.5 * v / LAMBDA1
+        tau = 1.0 / (2.0 * math.pi * f_int * math.sin(math.pi / (2.0 * INDICATOR_ORDER)))
+        s0 = int(min(max(math.ceil((tc - half) * fs - 1e-9) - math.ceil(MARGIN_TIME_CONSTANTS * tau * fs), 0), n))
+        s1 = int(min(max(math.ceil((tc + half) * fs - 1e-9) + math.ceil(MARGIN_TIME_CONSTANTS * tau * fs), 0), n))
+        band = bandpass(accel[s0:s1], fs, v / LAMBDA1, v / LAMBDA2, INDICATOR_ORDER)
+        windowed_rms(band, fs, tc - half - s0 / fs, tc + half - s0 / fs)
+        prepared = prepare_integration(band, fs, f_int, INDICATOR_ORDER)
+        windowed_rms(integrate_prepared(prepared, 1, f_int), fs, tc - half - s0 / fs, tc + half - s0 / fs)
+        windowed_rms(integrate_prepared(prepared, 2, f_int), fs, tc - half - s0 / fs, tc + half - s0 / fs)
         since = lap('indicators', since)
         t['total'] = t.get('total', 0.0) + since - start
         since = clock()
         detect_bogies(accel, fs, v, X2_AXLE_SPACING)
         since = lap('  bogie detection', since)
         lowpass(accel, fs, 0.4 * OPT_RATE)
-        since = lap('  100 Hz low-pass', since)
-        integrate_fd(accel, fs, 2, motion['f_highpass'], INTEGRATION_ORDER)
-        integrate_fd(accel, fs, 1, motion['f_highpass'], INTEGRATION_ORDER)
+        since = lap('  50 Hz low-pass', since)
+        prepared = prepare_integration(accel, fs, motion['f_highpass'], INTEGRATION_ORDER)
+        integrate_prepared(prepared, 2, motion['f_highpass'])
+        integrate_prepared(prepared, 1, motion['f_highpass'])
         since = lap('  full-rate integrations', since)
     t['  f_hp optimisation (rest)'] = (t.get('reconstruction', 0.0) - t.get('  bogie detection', 0.0)
-                                      - t.get('  100 Hz low-pass', 0.0) - t.get('  full-rate integrations', 0.0))
+                                      - t.get('  50 Hz low-pass', 0.0) - t.get('  full-rate integrations', 0.0))
     return t
 
 

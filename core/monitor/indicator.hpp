@@ -21,6 +21,9 @@ enum class Response { Displacement, Velocity, Acceleration };
 inline constexpr double kIndicatorLambdaLong = 1.0;   // m, the paper's λ1
 inline constexpr double kIndicatorLambdaShort = 0.2;  // m, the paper's λ2
 inline constexpr int kIndicatorOrder = 4;
+// indicator() and indicators() process the window plus this many of the chain's slowest time
+// constants on each side (exp(-50) ~ 2e-22: the whole-signal result to rounding).
+inline constexpr double kMarginTimeConstants = 50.0;
 
 // The band-limited response itself (m, m/s or m/s²) over the whole signal.
 Status indicator_signal(ConstVecRef accel, double fs, double speed, double lambda_long, double lambda_short,

@@ -19,7 +19,13 @@ constexpr int kIntegrationOrder = 4;
 constexpr double kFlatWeight = 3.0;
 // The optimisation runs on a copy low-passed and decimated to about this rate: the at-rest
 // levels and the mid-car flatness live far below it.
-constexpr double kOptimisationRate = 250.0;  // Hz
+// 125 Hz keeps at least two samples per at-rest window up to 220 km/h (±0.5 m of travel).
+constexpr double kOptimisationRate = 125.0;  // Hz
+// The search only ranks cut-offs, so its padding is 8 time constants (a wrap-around damped by
+// exp(-8) ~ 3e-4) instead of integrate_fd's 20; the final integration keeps 20. Over 30 noisy
+// synthetic passages this moved no displacement error by more than 0.3 % of the peak
+// (docs/method.md) and cut the search's transforms to 40 %.
+constexpr double kSearchPadding = 8.0;
 
 struct RestPoint {
   double t;             // s
@@ -80,35 +86,45 @@ std::vector<double> spline_curvatures(const std::vector<RestPoint>& points, cons
   return m;
 }
 
-// Subtracts the baseline through the at-rest levels in place, and its slope from velocity if
-// given. The baseline is the natural cubic spline through the levels (a drift between two
-// at-rest points is followed more closely than by straight lines), constant beyond the
-// outermost points.
-void remove_baseline(const std::vector<RestPoint>& points, const std::vector<double>& level, double rate, Vec& u,
-                     Vec* velocity) {
-  const std::vector<double> m = spline_curvatures(points, level);
-  size_t k = 0;
-  for (Eigen::Index i = 0; i < u.size(); ++i) {
-    const double t = static_cast<double>(i) / rate;
-    double base, slope = 0;
-    if (points.size() == 1 || t <= points.front().t) {
-      base = level.front();
-    } else if (t >= points.back().t) {
-      base = level.back();
-    } else {
-      while (points[k + 1].t < t) ++k;
-      const double h = points[k + 1].t - points[k].t;
-      const double a = (points[k + 1].t - t) / h, b = (t - points[k].t) / h;
-      base = a * level[k] + b * level[k + 1] + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6;
-      slope = (level[k + 1] - level[k]) / h + ((1 - 3 * a * a) * m[k] + (3 * b * b - 1) * m[k + 1]) * h / 6;
+// The baseline through the at-rest levels: the natural cubic spline through them (a drift
+// between two at-rest points is followed more closely than by straight lines), constant beyond
+// the outermost points.
+class Baseline {
+ public:
+  Baseline(const std::vector<RestPoint>& points, const std::vector<double>& level)
+      : points_(points), level_(level), m_(spline_curvatures(points, level)) {}
+
+  // Subtracts the baseline from u[i0, i1) (sample i at time i / rate), and its slope from
+  // velocity if given.
+  void subtract(double rate, Eigen::Index i0, Eigen::Index i1, Vec& u, Vec* velocity) const {
+    size_t k = 0;
+    for (Eigen::Index i = i0; i < i1; ++i) {
+      const double t = static_cast<double>(i) / rate;
+      double base, slope = 0;
+      if (points_.size() == 1 || t <= points_.front().t) {
+        base = level_.front();
+      } else if (t >= points_.back().t) {
+        base = level_.back();
+      } else {
+        while (points_[k + 1].t < t) ++k;
+        const double h = points_[k + 1].t - points_[k].t;
+        const double a = (points_[k + 1].t - t) / h, b = (t - points_[k].t) / h;
+        base = a * level_[k] + b * level_[k + 1] + ((a * a * a - a) * m_[k] + (b * b * b - b) * m_[k + 1]) * h * h / 6;
+        slope = (level_[k + 1] - level_[k]) / h + ((1 - 3 * a * a) * m_[k] + (3 * b * b - 1) * m_[k + 1]) * h / 6;
+      }
+      u[i] -= base;
+      if (velocity) (*velocity)[i] -= slope;
     }
-    u[i] -= base;
-    if (velocity) (*velocity)[i] -= slope;
   }
-}
+
+ private:
+  const std::vector<RestPoint>& points_;
+  const std::vector<double>& level_;
+  std::vector<double> m_;
+};
 
 // The objective for the displacement u integrated at one cut-off (see the header).
-double objective(Vec u, const RestLayout& layout, double rate) {
+double objective(Vec& u, const RestLayout& layout, double rate) {
   const std::vector<double> level = levels_of(u, layout.points);
   double loo = 0;
   int count = 0;
@@ -120,9 +136,10 @@ double objective(Vec u, const RestLayout& layout, double rate) {
     ++count;
   }
   loo = count > 0 ? loo / count : 0.0;
-  remove_baseline(layout.points, level, rate, u, nullptr);
+  const Baseline baseline(layout.points, level);
   double flat = 0;
   for (const auto& s : layout.flat) {  // residual about the least-squares line over the stretch
+    baseline.subtract(rate, s.i0, s.i1, u, nullptr);
     const auto seg = u.segment(s.i0, s.i1 - s.i0);
     const Vec t = Vec::LinSpaced(seg.size(), 0.0, static_cast<double>(seg.size() - 1));
     const double mt = t.mean(), mu = seg.mean();
@@ -187,12 +204,16 @@ Status reconstruct_motion(ConstVecRef accel, double fs, double speed, double axl
   }
   const RestLayout coarse_layout = layout_at(out.rest_times, out.mid_car_times, rate, speed, coarse.size());
   if (coarse_layout.points.empty()) return Status::Error("no at-rest point inside the signal");
+  const double lo = std::log(kMinHighpass), hi = std::log(std::min(kMaxHighpass, 0.2 * rate));
+  // Each cut-off gets its own padding: one shared transform padded for the lowest would be
+  // longer than most evaluations need (the padding grows like 1 / f_hp).
   Vec u;
   auto evaluate = [&](double log_f) -> double {
-    const Status s = integrate_fd(coarse, rate, 2, std::exp(log_f), kIntegrationOrder, u);
+    SpectralIntegrator integrator;
+    Status s = integrator.prepare(coarse, rate, std::exp(log_f), kIntegrationOrder, kSearchPadding);
+    if (s.ok()) s = integrator.integrate(2, std::exp(log_f), u);
     return s.ok() ? objective(u, coarse_layout, rate) : HUGE_VAL;
   };
-  const double lo = std::log(kMinHighpass), hi = std::log(std::min(kMaxHighpass, 0.2 * rate));
   const double dl = (hi - lo) / (kGrid - 1);
   double best = lo, best_j = HUGE_VAL;
   for (int k = 0; k < kGrid; ++k) {
@@ -213,11 +234,14 @@ Status reconstruct_motion(ConstVecRef accel, double fs, double speed, double axl
   out.f_highpass = std::exp(best), out.objective = best_j;
   if (std::min(jc, jd) < best_j) out.f_highpass = std::exp(jc < jd ? c : d), out.objective = std::min(jc, jd);
 
-  // Full-rate integration and the at-rest baseline.
-  RAILCM_RETURN_IF_ERROR(integrate_fd(detrended, fs, 2, out.f_highpass, kIntegrationOrder, out.displacement));
-  RAILCM_RETURN_IF_ERROR(integrate_fd(detrended, fs, 1, out.f_highpass, kIntegrationOrder, out.velocity));
+  // Full-rate integration (one transform for both) and the at-rest baseline.
+  SpectralIntegrator integrator;
+  RAILCM_RETURN_IF_ERROR(integrator.prepare(detrended, fs, out.f_highpass, kIntegrationOrder));
+  RAILCM_RETURN_IF_ERROR(integrator.integrate(2, out.f_highpass, out.displacement));
+  RAILCM_RETURN_IF_ERROR(integrator.integrate(1, out.f_highpass, out.velocity));
   const RestLayout layout = layout_at(out.rest_times, {}, fs, speed, accel.size());
-  remove_baseline(layout.points, levels_of(out.displacement, layout.points), fs, out.displacement, &out.velocity);
+  const std::vector<double> level = levels_of(out.displacement, layout.points);
+  Baseline(layout.points, level).subtract(fs, 0, out.displacement.size(), out.displacement, &out.velocity);
   return Status::Ok();
 }
 

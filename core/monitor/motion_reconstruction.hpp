@@ -20,7 +20,8 @@
 //        ±kFlatHalfWidth around each mid-car point, weighted 3 (it sees about a third of the
 //        bend under the bogies),
 //    both in metres; minimised over kMinHighpass..kMaxHighpass on a log grid, then by golden
-//    section, on a copy decimated to kOptimisationRate.
+//    section, on a copy decimated to kOptimisationRate, its integrations padded by fewer time
+//    constants (kSearchPadding) than the final one.
 // It assumes nothing about the track: only that it is at rest between bogies.
 #pragma once
 
@@ -36,7 +37,7 @@ inline constexpr double kMinRestGap = 12.0;       // m between bogie centres aro
 inline constexpr double kRestHalfWidth = 0.5;     // m of travel averaged on each side of a rest point
 inline constexpr double kEndRestDistance = 9.0;   // m from the first / last bogie centre to the quiet track
 inline constexpr double kEndRestSpacing = 4.0;    // m between rest points over the quiet track
-inline constexpr double kFlatHalfWidth = 4.0;     // m around mid-car where the track is flat at rest     // m around mid-car where the track is flat at rest     // m around mid-car where the track is flat at rest     // m around mid-car where the track is flat at rest
+inline constexpr double kFlatHalfWidth = 4.0;     // m around mid-car where the track is flat at rest
 inline constexpr double kMinHighpass = 0.1;       // Hz
 inline constexpr double kMaxHighpass = 2.0;       // Hz
 

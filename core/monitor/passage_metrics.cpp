@@ -1,9 +1,12 @@
 #include "core/monitor/passage_metrics.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "core/format.hpp"
 #include "core/monitor/bogie_detection.hpp"
+#include "core/monitor/indicator.hpp"
 #include "core/monitor/motion_reconstruction.hpp"
 #include "core/monitor/saturation.hpp"
 #include "core/monitor/train_layout.hpp"
@@ -18,10 +21,14 @@ void missing(PassageMetrics& m, int flag, const std::string& why) {
   if (m.note.empty()) m.note = why;
 }
 
-double peak_in(const Vec& x, double fs, double t0, double t1) {
-  const auto i0 = static_cast<Eigen::Index>(std::clamp(std::ceil(t0 * fs), 0.0, static_cast<double>(x.size())));
-  const auto i1 = static_cast<Eigen::Index>(std::clamp(std::ceil(t1 * fs), 0.0, static_cast<double>(x.size())));
-  return i1 > i0 ? x.segment(i0, i1 - i0).cwiseAbs().maxCoeff() : NAN;
+// Sample index ceil(t fs), clamped to [0, n].
+Eigen::Index sample_at(double t, double fs, Eigen::Index n) {
+  return static_cast<Eigen::Index>(std::clamp(std::ceil(t * fs), 0.0, static_cast<double>(n)));
+}
+
+// max |x| over the record's samples [i0, i1), x holding the record from sample `first` on.
+double peak_in(const Vec& x, Eigen::Index first, Eigen::Index i0, Eigen::Index i1) {
+  return i1 > i0 ? x.segment(i0 - first, i1 - i0).cwiseAbs().maxCoeff() : NAN;
 }
 
 }  // namespace
@@ -110,14 +117,24 @@ Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, Passag
 
   const double t0 = *m.window_t0, t1 = *m.window_t1;
   const double fc = std::min(kPeakLowpass, 0.45 * fs);
+  // The peaks are taken over the window: the low-passes run over the window and a margin of
+  // kMarginTimeConstants of the filter's slowest time constant, which gives the whole
+  // signal's result to rounding.
+  const double tau = 1.0 / (2.0 * std::numbers::pi * fc * std::sin(std::numbers::pi / 8.0));
+  const double margin = kMarginTimeConstants * tau + 1.0 / fs;
+  const Eigen::Index n = accel.size();
+  const Eigen::Index i0 = sample_at(t0, fs, n), i1 = sample_at(t1, fs, n);
+  const Eigen::Index s0 = sample_at(t0 - margin, fs, n), s1 = sample_at(t1 + margin, fs, n);
   Vec low;
-  RAILCM_RETURN_IF_ERROR(lowpass(accel, fs, fc, 4, low));
-  m.peak_a = peak_in(low, fs, t0, t1);
-  if (reconstructed.ok()) {
-    RAILCM_RETURN_IF_ERROR(lowpass(motion.displacement, fs, fc, 4, low));
-    m.peak_u = peak_in(low, fs, t0, t1);
-    RAILCM_RETURN_IF_ERROR(lowpass(motion.velocity, fs, fc, 4, low));
-    m.peak_v = peak_in(low, fs, t0, t1);
+  if (s1 - s0 > 30) {
+    RAILCM_RETURN_IF_ERROR(lowpass(accel.segment(s0, s1 - s0), fs, fc, 4, low));
+    m.peak_a = peak_in(low, s0, i0, i1);
+    if (reconstructed.ok()) {
+      RAILCM_RETURN_IF_ERROR(lowpass(motion.displacement.segment(s0, s1 - s0), fs, fc, 4, low));
+      m.peak_u = peak_in(low, s0, i0, i1);
+      RAILCM_RETURN_IF_ERROR(lowpass(motion.velocity.segment(s0, s1 - s0), fs, fc, 4, low));
+      m.peak_v = peak_in(low, s0, i0, i1);
+    }
   }
   Indicators c;
   const Status s = indicators(accel, fs, v, in.lambda_long, in.lambda_short, t0, t1, c);

@@ -8,6 +8,7 @@
 #include "core/monitor/bogie_detection.hpp"
 #include "core/monitor/peak_position.hpp"
 #include "core/monitor/train_layout.hpp"
+#include "core/signal/fft.hpp"
 #include "core/signal/zero_phase.hpp"
 
 namespace railcm {
@@ -47,10 +48,17 @@ std::vector<Candidate> wheelbase_candidates(const Vec& envelope, double rate, do
   const auto lo = static_cast<Eigen::Index>(std::floor(axle_spacing / kMaxSpeed * rate));
   const auto hi = std::min<Eigen::Index>(centred.size() - 2, static_cast<Eigen::Index>(std::ceil(axle_spacing / kMinSpeed * rate)));
   if (hi <= lo + 2) return out;
-  Vec r(hi + 2);
-  for (Eigen::Index lag = std::max<Eigen::Index>(0, lo - 1); lag <= hi + 1; ++lag) {
-    r[lag] = centred.head(centred.size() - lag).dot(centred.tail(centred.size() - lag)) / energy;
-  }
+  // Autocorrelation by FFT (Wiener-Khinchin), zero-padded so that lags up to hi + 1 do not
+  // wrap: the direct sums' values to rounding, at a fraction of the cost.
+  const int length = fft_plan_length(static_cast<int>(centred.size() + hi + 2));
+  Vec padded = Vec::Zero(length);
+  padded.head(centred.size()) = centred;
+  ComplexVec spectrum;
+  Vec full;
+  if (length < 0 || !rfft(padded, spectrum).ok()) return out;
+  spectrum = spectrum.cwiseAbs2().cast<std::complex<double>>();
+  if (!irfft(spectrum, length, full).ok()) return out;
+  const Vec r = full.head(hi + 2) / energy;
   for (Eigen::Index lag = std::max<Eigen::Index>(1, lo); lag <= hi; ++lag) {
     if (r[lag] > 0 && r[lag] > r[lag - 1] && r[lag] >= r[lag + 1]) {
       out.push_back({(static_cast<double>(lag) + peak_offset(r, lag)) / rate, r[lag]});

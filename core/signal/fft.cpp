@@ -134,6 +134,38 @@ Status irfft(const std::complex<double>* spectrum, int n, double* x) {
   return Status::Ok();
 }
 
+namespace {
+
+// FFTW's new-array execute needs the alignment the plan was made with (64-byte buffers).
+bool planned_alignment(const void* p) {
+  return fftw_alignment_of(static_cast<double*>(const_cast<void*>(p))) == 0;
+}
+
+}  // namespace
+
+Status rfft_direct(const double* x, int n, std::complex<double>* spectrum) {
+  if (n < 1) return Status::Error("rfft: the signal is empty");
+  if (!planned_alignment(x) || !planned_alignment(spectrum)) return rfft(x, n, spectrum);
+  const Plans* plans = plan_cache().get(n);
+  if (!plans) return Status::Error("rfft: out of memory for n = " + std::to_string(n));
+  // An out-of-place r2c transform preserves its input (FFTW's default for r2c).
+  fftw_execute_dft_r2c(plans->forward, const_cast<double*>(x), reinterpret_cast<fftw_complex*>(spectrum));
+  return Status::Ok();
+}
+
+Status irfft_unscaled_direct(std::complex<double>* spectrum, int n, double* x) {
+  if (n < 1) return Status::Error("irfft: n = " + std::to_string(n) + " must be at least 1");
+  if (!planned_alignment(x) || !planned_alignment(spectrum)) {
+    RAILCM_RETURN_IF_ERROR(irfft(spectrum, n, x));
+    for (int i = 0; i < n; ++i) x[i] *= n;
+    return Status::Ok();
+  }
+  const Plans* plans = plan_cache().get(n);
+  if (!plans) return Status::Error("irfft: out of memory for n = " + std::to_string(n));
+  fftw_execute_dft_c2r(plans->backward, reinterpret_cast<fftw_complex*>(spectrum), x);
+  return Status::Ok();
+}
+
 Status rfft(ConstVecRef x, ComplexVec& spectrum) {
   if (x.size() < 1) return Status::Error("rfft: the signal is empty");
   if (x.size() > INT_MAX) {

@@ -35,4 +35,11 @@ Status irfft(const ComplexVec& spectrum, int n, Vec& x);
 Status rfft(const double* x, int n, std::complex<double>* spectrum);
 Status irfft(const std::complex<double>* spectrum, int n, double* x);
 
+// The same straight on the caller's buffers, without copies, when they are SIMD-aligned as
+// FFTW planned (scratch leases are; otherwise these copy like the above). rfft_direct keeps x.
+// irfft_unscaled_direct overwrites `spectrum` and leaves x = n * irfft(spectrum): callers fold
+// the 1/n into their own per-bin factors.
+Status rfft_direct(const double* x, int n, std::complex<double>* spectrum);
+Status irfft_unscaled_direct(std::complex<double>* spectrum, int n, double* x);
+
 }  // namespace railcm

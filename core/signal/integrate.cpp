@@ -29,8 +29,12 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <mutex>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
+#include "core/format.hpp"
 #include "core/signal/butterworth.hpp"
 #include "core/signal/fft.hpp"
 #include "core/signal/filter_checks.hpp"
@@ -66,21 +70,40 @@ double end_level(ConstVecRef x, double fs, double f_highpass, bool at_end) {
 
 }  // namespace
 
-int integrate_fd_padding(int n, double fs, double f_highpass, int order) {
+int integrate_fd_padding(int n, double fs, double f_highpass, int order, double time_constants) {
   const double tau =
       1.0 / (2.0 * std::numbers::pi * f_highpass * std::sin(std::numbers::pi / (2.0 * order)));
-  const double wanted = std::max(20.0 * tau * fs, 3.0 * fs / f_highpass);
+  const double wanted = std::max(time_constants * tau * fs, 3.0 * fs / f_highpass);
   const double cap = std::max(4.0 * n, 65536.0);
   return static_cast<int>(std::ceil(std::min(wanted, cap)));
 }
 
-Status integrate_fd(ConstVecRef x, double fs, int times, double f_highpass, int order, Vec& y) {
+namespace {
+
+// tan(pi k / length) for k = 0..length/2, shared by every integration at that length: the
+// high-pass gain per bin is then a few multiplications instead of two tan calls. The FFT length
+// ladder keeps the number of lengths small; long ones are not cached (their tables are large).
+std::shared_ptr<const std::vector<double>> tan_table(int length) {
+  auto make = [length] {
+    auto table = std::make_shared<std::vector<double>>(length / 2 + 1);
+    for (int k = 0; k <= length / 2; ++k) (*table)[k] = std::tan(std::numbers::pi * k / length);
+    return table;
+  };
+  if (length > (1 << 21)) return make();
+  static std::mutex mutex;
+  static std::unordered_map<int, std::shared_ptr<const std::vector<double>>> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& entry = cache[length];
+  if (!entry) entry = make();
+  return entry;
+}
+
+}  // namespace
+
+Status SpectralIntegrator::prepare(ConstVecRef x, double fs, double f_padding, int order, double time_constants) {
+  length_ = 0;
   RAILCM_RETURN_IF_ERROR(check_sampling_rate(fs));
-  if (times != 1 && times != 2) {
-    return Status::Error("times = " + std::to_string(times) +
-                         " must be 1 (acceleration to velocity) or 2 (to displacement)");
-  }
-  RAILCM_RETURN_IF_ERROR(check_cutoff("f_highpass", f_highpass, fs));
+  RAILCM_RETURN_IF_ERROR(check_cutoff("f_highpass", f_padding, fs));
   RAILCM_RETURN_IF_ERROR(check_filter_order(order));
   if (x.size() < 2) {
     return Status::Error("signal of " + std::to_string(x.size()) +
@@ -91,22 +114,24 @@ Status integrate_fd(ConstVecRef x, double fs, int times, double f_highpass, int 
                          " samples is too long to integrate in one transform (limit 2^27)");
   }
   const int n = static_cast<int>(x.size());
-  const int padding = integrate_fd_padding(n, fs, f_highpass, order);
+  const int padding = integrate_fd_padding(n, fs, f_padding, order, time_constants);
   const int min_bridge = 64;
   const int length = fft_plan_length(n + 2 * padding + min_bridge);
   if (length < 0)
     return Status::Error("integrate_fd: transform length overflows for n = " + std::to_string(n));
   const int extended = n + 2 * padding;
   const int bridge = length - extended;
+  const int bins = length / 2 + 1;
 
   // Layout: left extension [0, padding), data, right extension, bridge [extended, length).
   // Odd reflections are about a centre that moves on by n - 1 samples after each stretch.
-  ScratchLease signal_lease(ScratchSlot::IntegrateSignal, sizeof(double) * length);
-  ScratchLease spectrum_lease(ScratchSlot::IntegrateSpectrum,
-                              sizeof(std::complex<double>) * (length / 2 + 1));
-  double* ext = signal_lease.as<double>();
-  std::complex<double>* spectrum = spectrum_lease.as<std::complex<double>>();
-  if (!ext || !spectrum)
+  signal_.reset(), spectrum_.reset(), work_.reset();
+  signal_.emplace(ScratchSlot::IntegrateSignal, sizeof(double) * length);
+  spectrum_.emplace(ScratchSlot::IntegrateSpectrum, sizeof(std::complex<double>) * bins);
+  work_.emplace(ScratchSlot::IntegrateWork, sizeof(std::complex<double>) * bins);
+  double* ext = signal_->as<double>();
+  std::complex<double>* spectrum = spectrum_->as<std::complex<double>>();
+  if (!ext || !spectrum || !work_->data())
     return Status::Error("integrate_fd: out of memory for n = " + std::to_string(n));
   Eigen::Map<Vec>(ext + padding, n) = x;
   // The reflections are about robust end levels, not the end samples themselves: with noisy
@@ -114,8 +139,8 @@ Status integrate_fd(ConstVecRef x, double fs, int times, double f_highpass, int 
   // by twice that, a step whose double integral wanders by far more than the noise's own.
   // Each level is the end value of the least-squares line through the last few samples; the
   // centres of repeated reflections continue the line through the two levels.
-  const double level_left = end_level(x, fs, f_highpass, false);
-  const double level_right = end_level(x, fs, f_highpass, true);
+  const double level_left = end_level(x, fs, f_padding, false);
+  const double level_right = end_level(x, fs, f_padding, true);
   // 64-bit indices: 2 * centre can exceed INT_MAX for the longest records.
   const Eigen::Index stretch = n - 1;
   const Eigen::Index first = padding, last = padding + n - 1;
@@ -123,45 +148,110 @@ Status integrate_fd(ConstVecRef x, double fs, int times, double f_highpass, int 
   // `blend` samples, so that the extension joins the data without a jump (whose content near
   // fs/2 would leave a slowly decaying tail), yet the noisy end sample weighs on few samples.
   const Eigen::Index blend = std::min<Eigen::Index>(stretch, kBlendSamples);
-  auto centre = [&](double end_sample, double level, double other_level, Eigen::Index k) {
-    const Eigen::Index repeat = (k - 1) / stretch;
-    if (repeat > 0) return level + static_cast<double>(repeat) * (level - other_level);
-    const double w = k >= blend ? 1.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * static_cast<double>(k) / blend));
-    return end_sample + w * (level - end_sample);
-  };
-  for (Eigen::Index k = 1; k <= padding; ++k) {
-    const Eigen::Index shift = ((k - 1) / stretch) * stretch;
-    const Eigen::Index right = last + k, right_centre = last + shift;
-    ext[right] = 2.0 * centre(x[n - 1], level_right, level_left, k) - ext[2 * right_centre - right];
-    const Eigen::Index left = first - k, left_centre = first - shift;
-    ext[left] = 2.0 * centre(x[0], level_left, level_right, k) - ext[2 * left_centre - left];
+  // Stretch by stretch: within repeat r (k in (r stretch, (r + 1) stretch]) the centre is fixed,
+  // except for the blend next to the data.
+  for (Eigen::Index r = 0, k0 = 1; k0 <= padding; ++r, k0 += stretch) {
+    const Eigen::Index k1 = std::min<Eigen::Index>(padding, k0 + stretch - 1);
+    const Eigen::Index right_centre = last + r * stretch, left_centre = first - r * stretch;
+    const double centre_right = level_right + static_cast<double>(r) * (level_right - level_left);
+    const double centre_left = level_left + static_cast<double>(r) * (level_left - level_right);
+    for (Eigen::Index k = k0; k <= k1; ++k) {
+      double cr = centre_right, cl = centre_left;
+      if (r == 0 && k < blend) {
+        const double w = 0.5 * (1.0 - std::cos(std::numbers::pi * static_cast<double>(k) / blend));
+        cr = x[n - 1] + w * (level_right - x[n - 1]);
+        cl = x[0] + w * (level_left - x[0]);
+      }
+      const Eigen::Index right = last + k, left = first - k;
+      ext[right] = 2.0 * cr - ext[2 * right_centre - right];
+      ext[left] = 2.0 * cl - ext[2 * left_centre - left];
+    }
   }
-  // Bridge from the right extension's last value round to the left extension's first.
+  // Bridge from the right extension's last value round to the left extension's first: a
+  // raised cosine, its phase advanced by rotation (one cos per bridge, not per sample).
   const double from = ext[extended - 1], to = ext[0];
+  const double step = std::numbers::pi / (bridge + 1);
+  const double cos_step = std::cos(step), sin_step = std::sin(step);
+  double cos_phase = cos_step, sin_phase = sin_step;
   for (int j = 0; j < bridge; ++j) {
-    const double blend = 0.5 * (1.0 - std::cos(std::numbers::pi * (j + 1) / (bridge + 1)));
-    ext[extended + j] = from + (to - from) * blend;
+    ext[extended + j] = from + (to - from) * 0.5 * (1.0 - cos_phase);
+    const double next = cos_phase * cos_step - sin_phase * sin_step;
+    sin_phase = sin_phase * cos_step + cos_phase * sin_step;
+    cos_phase = next;
   }
-
-  RAILCM_RETURN_IF_ERROR(rfft(ext, length, spectrum));
-  const int bins = length / 2 + 1;
-  const double bin_width = fs / length;
-  spectrum[0] = 0.0;  // G(0) = 0
-  double gain = 0.0;
-  for (int k = 1; k < bins; ++k) {
-    const double f = k * bin_width;
-    const double omega = 2.0 * std::numbers::pi * f;
-    // G rises monotonically with f; once it rounds to 1 it stays 1 (saves two tan per bin).
-    if (gain != 1.0) gain = butter_highpass_power_gain(f, fs, f_highpass, order);
-    // (i omega)^-1 = -i / omega; (i omega)^-2 = -1 / omega^2.
-    spectrum[k] *= times == 1 ? std::complex<double>(0.0, -gain / omega)
-                              : std::complex<double>(-gain / (omega * omega), 0.0);
-  }
-  if (times == 1 && length % 2 == 0) spectrum[length / 2] = 0.0;
-
-  RAILCM_RETURN_IF_ERROR(irfft(spectrum, length, ext));  // the extended signal is no longer needed
-  y = Eigen::Map<const Vec>(ext + padding, n);
+  RAILCM_RETURN_IF_ERROR(rfft_direct(ext, length, spectrum));
+  tan_table_ = tan_table(length);
+  fs_ = fs, f_padding_ = f_padding, order_ = order, n_ = n, padding_ = padding, length_ = length;
   return Status::Ok();
+}
+
+Status SpectralIntegrator::integrate(int times, double f_highpass, Vec& y) {
+  if (length_ == 0) return Status::Error("integrate_fd: nothing prepared to integrate");
+  if (times != 1 && times != 2) {
+    return Status::Error("times = " + std::to_string(times) +
+                         " must be 1 (acceleration to velocity) or 2 (to displacement)");
+  }
+  RAILCM_RETURN_IF_ERROR(check_cutoff("f_highpass", f_highpass, fs_));
+  if (f_highpass < f_padding_) {
+    return Status::Error("f_highpass = " + fmt_num(f_highpass) + " Hz is below the " +
+                         fmt_num(f_padding_) + " Hz the padding was made for");
+  }
+  const int bins = length_ / 2 + 1;
+  const std::complex<double>* spectrum = spectrum_->as<std::complex<double>>();
+  std::complex<double>* work = work_->as<std::complex<double>>();
+  const double* tan_k = tan_table_->data();
+  // K(f) = G(f) / (i omega)^times / length (the inverse transform is unscaled), with
+  // G = 1 / (1 + (tan(pi fc / fs) / tan(pi f / fs))^(2 order)) as butter_highpass_power_gain.
+  const double tan_c = std::tan(std::numbers::pi * f_highpass / fs_);
+  const double omega_per_bin = 2.0 * std::numbers::pi * fs_ / length_;
+  // Bins from k_unit on have G = 1 to double precision ((tan_c / tan_k)^(2 order) < 2^-60):
+  // there the factor is the bare integrator; below, the gain is computed.
+  const double unit_tan = tan_c / std::pow(0x1p-60, 0.5 / order_);
+  const int k_unit = static_cast<int>(std::lower_bound(tan_k + 1, tan_k + bins, unit_tan) - tan_k);
+  work[0] = 0.0;  // G(0) = 0
+  const double c = -1.0 / length_;
+  if (times == 2) {
+    const double c2 = c / (omega_per_bin * omega_per_bin);
+    for (int k = 1; k < k_unit; ++k) {
+      const double ratio2 = (tan_c / tan_k[k]) * (tan_c / tan_k[k]);
+      double power = ratio2;
+      for (int i = 1; i < order_; ++i) power *= ratio2;
+      const double kk = static_cast<double>(k) * k;
+      work[k] = spectrum[k] * (c2 / (kk * (1.0 + power)));  // -G / omega^2 / length
+    }
+    for (int k = k_unit; k < bins; ++k) {
+      const double kk = static_cast<double>(k) * k;
+      work[k] = spectrum[k] * (c2 / kk);
+    }
+  } else {
+    // (i omega)^-1 = -i / omega, so the factor is i g with g = -G / (omega length) < 0.
+    const double c1 = c / omega_per_bin;
+    for (int k = 1; k < bins; ++k) {
+      double g = c1 / k;
+      if (k < k_unit) {
+        const double ratio2 = (tan_c / tan_k[k]) * (tan_c / tan_k[k]);
+        double power = ratio2;
+        for (int i = 1; i < order_; ++i) power *= ratio2;
+        g /= 1.0 + power;
+      }
+      work[k] = std::complex<double>(-g * spectrum[k].imag(), g * spectrum[k].real());
+    }
+  }
+  if (times == 1 && length_ % 2 == 0) work[length_ / 2] = 0.0;
+  double* out = signal_->as<double>();  // the extended record is in the spectrum now
+  RAILCM_RETURN_IF_ERROR(irfft_unscaled_direct(work, length_, out));
+  y = Eigen::Map<const Vec>(out + padding_, n_);
+  return Status::Ok();
+}
+
+Status integrate_fd(ConstVecRef x, double fs, int times, double f_highpass, int order, Vec& y) {
+  if (times != 1 && times != 2) {
+    return Status::Error("times = " + std::to_string(times) +
+                         " must be 1 (acceleration to velocity) or 2 (to displacement)");
+  }
+  SpectralIntegrator integrator;
+  RAILCM_RETURN_IF_ERROR(integrator.prepare(x, fs, f_highpass, order));
+  return integrator.integrate(times, f_highpass, y);
 }
 
 }  // namespace railcm

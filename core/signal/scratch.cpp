@@ -16,6 +16,7 @@ void* aligned_allocate(size_t bytes) {
 struct Slot {
   void* data = nullptr;
   size_t capacity = 0;
+  bool leased = false;
   ~Slot() { std::free(data); }
 };
 
@@ -24,12 +25,14 @@ thread_local std::array<Slot, static_cast<size_t>(ScratchSlot::Count)> slots;
 }  // namespace
 
 ScratchLease::ScratchLease(ScratchSlot slot, size_t bytes) {
-  if (bytes > kScratchRetainBytes) {
+  Slot& s = slots[static_cast<size_t>(slot)];
+  if (bytes > kScratchRetainBytes || s.leased) {  // too large to keep, or the slot is busy
     data_ = aligned_allocate(bytes);
     owned_ = true;
     return;
   }
-  Slot& s = slots[static_cast<size_t>(slot)];
+  slot_ = &s;
+  s.leased = true;
   if (s.capacity < bytes) {
     std::free(s.data);
     s.data = aligned_allocate(bytes);
@@ -40,6 +43,7 @@ ScratchLease::ScratchLease(ScratchSlot slot, size_t bytes) {
 
 ScratchLease::~ScratchLease() {
   if (owned_) std::free(data_);
+  if (slot_) static_cast<Slot*>(slot_)->leased = false;
 }
 
 }  // namespace railcm

@@ -13,6 +13,7 @@ enum class ScratchSlot {
   FftComplex,
   IntegrateSignal,
   IntegrateSpectrum,
+  IntegrateWork,
   FilterSignal,
   Count
 };
@@ -20,7 +21,8 @@ enum class ScratchSlot {
 inline constexpr size_t kScratchRetainBytes = size_t{64} << 20;
 
 // Borrows at least `bytes` of 64-byte aligned memory (contents unspecified) for the lifetime
-// of the lease. One lease per slot and thread at a time. data() is null if out of memory.
+// of the lease. A second lease of a slot already leased on this thread gets a private
+// allocation (correct, only slower). data() is null if out of memory.
 class ScratchLease {
  public:
   ScratchLease(ScratchSlot slot, size_t bytes);
@@ -35,7 +37,8 @@ class ScratchLease {
 
  private:
   void* data_ = nullptr;
-  bool owned_ = false;  // a private allocation, too large to keep
+  bool owned_ = false;  // a private allocation: too large to keep, or the slot was busy
+  void* slot_ = nullptr;  // the thread's slot this lease holds, if any
 };
 
 }  // namespace railcm

@@ -72,3 +72,41 @@ TEST(Indicator, Errors) {
 
 }  // namespace
 }  // namespace railcm
+
+namespace railcm {
+namespace {
+
+// indicators() processes only the window and a margin of kMarginTimeConstants: it must give
+// what the whole signal's band-limited responses give over the window, to integrate_fd's own
+// precision: its wrap-around is damped by exp(-20) ~ 2e-9, so near a record's end the whole
+// signal's result itself depends on the other end at that level.
+TEST(Indicator, WindowedProcessingEqualsWholeSignal) {
+  const double fs = 2000, speed = 44.4;
+  Vec accel(16000);
+  uint64_t state = 12345;
+  auto uniform = [&state] {  // a fixed LCG: noise-like content across the band and below it
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  };
+  for (Eigen::Index i = 0; i < accel.size(); ++i) {
+    const double t = static_cast<double>(i) / fs;
+    accel[i] = 5 * uniform() + 20 * std::sin(2 * std::numbers::pi * 3.1 * t) + 8 * std::sin(2 * std::numbers::pi * 97 * t);
+  }
+  for (const auto& [t0, t1] : {std::pair{3.9, 4.13}, std::pair{0.0, 0.3}, std::pair{7.6, 8.0}, std::pair{1.0, 7.0}}) {
+    Indicators windowed;
+    ASSERT_TRUE(indicators(accel, fs, speed, 1.0, 0.2, t0, t1, windowed).ok());
+    for (const auto& [gamma, value] : {std::pair{Response::Displacement, windowed.u},
+                                       std::pair{Response::Velocity, windowed.v},
+                                       std::pair{Response::Acceleration, windowed.a}}) {
+      Vec whole;
+      ASSERT_TRUE(indicator_signal(accel, fs, speed, 1.0, 0.2, gamma, kIndicatorOrder, whole).ok());
+      double expected = 0;
+      ASSERT_TRUE(windowed_rms(whole, fs, t0, t1, expected).ok());
+      EXPECT_NEAR(value, expected, 1e-8 * expected) << "window [" << t0 << ", " << t1 << ") s, gamma "
+                                                    << static_cast<int>(gamma);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace railcm

@@ -137,7 +137,9 @@ TEST(FftPlanLength, CoarseLadderOfFastLengths) {
   for (int n = 1; n <= 300000; n += (n < 1000 ? 1 : 97)) {
     const int length = fft_plan_length(n);
     ASSERT_GE(length, n);
-    if (n > 8) ASSERT_LE(length, 1.2 * n) << n;
+    if (n > 8) {
+      ASSERT_LE(length, 1.2 * n) << n;
+    }
     int m = length;
     for (int p : {2, 3, 5, 7}) {
       while (m % p == 0) m /= p;
