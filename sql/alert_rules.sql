@@ -6,8 +6,15 @@ INSERT OR IGNORE INTO alert_rules (rule_id, name, crossing_id, kind, metric, thr
   -- C_v 50 % above what the crossing read in the two weeks after its last intervention
   -- (design-independent: each crossing is its own reference).
   (1, 'C_v up 50 % on its baseline', NULL, 'baseline', 'c_v', 1.5, 7, 10, 0.85, 14, 'warning'),
-  -- C_v rising by more than 20 % of ... expressed absolutely: 2 mm/s per 30 days.
-  (2, 'C_v rising', NULL, 'trend', 'c_v', 0.002, 21, 30, 0.5, 14, 'info'),
+  -- C_v rising by 5 mm/s per 30 days over six weeks: half a nominal crossing's whole C_v
+  -- (about 10 mm/s) a month. The window and the minimum count come from the slope's noise:
+  -- one passage's C_v scatters by about 15 % of the crossing's level (fixtures, the paper's
+  -- Fig. 16), so the least-squares rise over W days of n passages a day has a standard error
+  -- 0.15 C sqrt(12) 30 / (sqrt(n W) W) per 30 days. For a VAD 102-like panel (C_v about 30 mm/s)
+  -- with 5 comparable passages a day, 150 passages (about 30 days) give 1.4 mm/s: the threshold
+  -- is 3.5 standard errors; with 21 days and 30 passages (the first version) it was below 1
+  -- and healthy crossings raised it by chance.
+  (2, 'C_v rising', NULL, 'trend', 'c_v', 0.005, 42, 150, 0.5, 14, 'info'),
   -- Most passages saturate: the acceleration exceeds the sensor's range (severe degradation).
   (3, 'Saturated passages over 50 %', NULL, 'saturation', NULL, 0.5, 7, 10, 0.8, 14, 'critical'),
   -- The sensor has sent nothing for two days.

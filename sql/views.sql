@@ -39,18 +39,20 @@ SELECT d.crossing_id,
 FROM crossing_daily AS d;
 
 -- Latest state per crossing: its last day with passages, the last 7 days of rollups, and the
--- open alerts.
+-- open alerts. Each crossing's last day is one seek in crossing_daily's primary key and its 7 days
+-- one range, so that the view costs no scan of the years of rollups (docs/benchmarks.md).
 DROP VIEW IF EXISTS v_crossing_latest;
 CREATE VIEW v_crossing_latest AS
-WITH last AS (SELECT crossing_id, max(day) AS day FROM crossing_daily GROUP BY crossing_id),
+WITH last AS (SELECT c.crossing_id,
+                     (SELECT max(d.day) FROM crossing_daily AS d WHERE d.crossing_id = c.crossing_id) AS day
+              FROM crossings AS c),
      recent AS (
        SELECT d.crossing_id, sum(d.passages) AS passages, sum(d.saturated) AS saturated,
               sum(d.comparable) AS comparable,
               sum(d.c_v_median * d.comparable) / nullif(sum(CASE WHEN d.c_v_median IS NOT NULL THEN d.comparable END), 0) AS c_v,
               sum(d.c_a_median * d.comparable) / nullif(sum(CASE WHEN d.c_a_median IS NOT NULL THEN d.comparable END), 0) AS c_a,
               sum(d.c_u_median * d.comparable) / nullif(sum(CASE WHEN d.c_u_median IS NOT NULL THEN d.comparable END), 0) AS c_u
-       FROM crossing_daily AS d JOIN last USING (crossing_id)
-       WHERE d.day > last.day - 7 * 86400
+       FROM last JOIN crossing_daily AS d ON d.crossing_id = last.crossing_id AND d.day > last.day - 7 * 86400
        GROUP BY d.crossing_id)
 SELECT c.crossing_id, c.design, c.line_speed,
        last.day AS last_day,
@@ -76,18 +78,28 @@ SELECT row_number() OVER (ORDER BY coalesce(saturated_share_7d, 0) > 0.5 DESC,
 FROM v_crossing_latest;
 
 -- The 20 measurable X2 cabin-car passages of each crossing closest to its line speed, within
--- ±5 % (the paper's section 6 selection).
+-- ±5 % (the paper's section 6 selection). Each crossing's 20 come from an ORDER BY ... LIMIT 20
+-- over its own passages (a bounded sort), and only those 20 are ranked: a window over all of a
+-- year's passages cost 100 ms a crossing (docs/benchmarks.md). CROSS JOIN keeps the crossing
+-- outermost, so that the passages are fetched by passage_id from the list.
 DROP VIEW IF EXISTS v_closest_passages;
 CREATE VIEW v_closest_passages AS
 SELECT * FROM (
-  SELECT p.crossing_id, p.passage_id, p.t_start AS time, m.speed, c.line_speed,
+  SELECT c.crossing_id, p.passage_id, p.t_start AS time, m.speed, c.line_speed,
          m.c_u, m.c_v, m.c_a, m.peak_u, m.peak_v, m.peak_a,
-         row_number() OVER (PARTITION BY p.crossing_id ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS closeness
-  FROM passages AS p
-  JOIN passage_metrics AS m USING (passage_id)
-  JOIN crossings AS c USING (crossing_id)
-  WHERE m.saturated = 0 AND m.train_type = 'X2' AND m.c_v IS NOT NULL
-    AND abs(m.speed / c.line_speed - 1) <= 0.05)
+         row_number() OVER (PARTITION BY c.crossing_id ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS closeness
+  FROM crossings AS c
+  CROSS JOIN passages AS p ON p.passage_id IN (
+    SELECT p2.passage_id
+    FROM passages AS p2
+    JOIN passage_metrics AS m2 USING (passage_id)
+    JOIN crossings AS c2 ON c2.crossing_id = p2.crossing_id
+    WHERE p2.crossing_id = c.crossing_id
+      AND m2.saturated = 0 AND m2.train_type = 'X2' AND m2.c_v IS NOT NULL
+      AND abs(m2.speed / c2.line_speed - 1) <= 0.05
+    ORDER BY abs(m2.speed - c2.line_speed), p2.passage_id
+    LIMIT 20)
+  CROSS JOIN passage_metrics AS m ON m.passage_id = p.passage_id)
 WHERE closeness <= 20;
 
 -- Share of saturated passages per crossing, over all time and over its last 30 days.

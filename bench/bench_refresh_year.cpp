@@ -1,0 +1,196 @@
+// bench_refresh_year: cm_refresh() throughput on one year of passages of one crossing (issue 3):
+// 36,500 recordings (100 a day) of 8 s at 2 kHz of a 7-car X2 over a UIC60 crossing at about
+// 160 km/h. Synthesizing 36,500 recordings would take longer than the refresh itself, so a pool
+// of distinct recordings (default 500, fixtures/synth, as bench_passage_chain make-db makes
+// them) is synthesized and stored under distinct passage rows in turn: every row is computed in
+// full by the refresh (no caching of equal BLOBs exists), but the data hold only --pool distinct
+// signals.
+//   bench_refresh_year --extension build/railcm.so [--db PATH] [--passages N] [--pool K]
+//                      [--seed S] [--batch B] [--reuse]
+// --reuse keeps the database and clears its metrics, rollups and alerts before timing.
+// Prints the refresh's wall time, passages per second, ms per passage and the ratio to the
+// 20 s target, with the load average. Asserts nothing.
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "fixtures/synth/passage_synth.hpp"
+#include "fixtures/synth/train_layout.hpp"
+
+namespace {
+
+constexpr double kFs = 2000;
+constexpr double kRecordSeconds = 8;
+constexpr double kLineSpeed = 44.4444;  // 160 km/h
+constexpr double kEpoch = 1767225600;   // 2026-01-01T00:00:00Z
+
+[[noreturn]] void die(const std::string& message) {
+  std::fprintf(stderr, "bench_refresh_year: %s\n", message.c_str());
+  std::exit(1);
+}
+
+void exec(sqlite3* db, const std::string& sql) {
+  char* error = nullptr;
+  if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error) != SQLITE_OK) {
+    const std::string message = error ? error : "unknown error";
+    sqlite3_free(error);
+    die("SQL failed: " + message + "\n  in: " + sql.substr(0, 300));
+  }
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  std::string a, b, c;
+  f >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+// One 8 s recording of a 7-car X2 around the line speed (speed N(1, 0.03), drift +-1 %, power
+// car leading or trailing, degradation 0.15-0.35, the fixtures' noise and drift, +-100 g).
+std::vector<float> synthesize_one(uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  railcm::synth::PassageSpec spec;
+  spec.train = "X2";
+  spec.n_coaches = 5;
+  spec.power_car_leading = unit(rng) < 0.5;
+  spec.speed = kLineSpeed * std::clamp(1.0 + 0.03 * normal(rng), 0.9, 1.1);
+  spec.speed_drift = 0.02 * (unit(rng) - 0.5);
+  spec.support = "stiff";
+  spec.facing = true;
+  spec.degradation = 0.15 + 0.2 * unit(rng);
+  spec.sensor_position = 0.6;
+  spec.noise_rms = 0.02 + 0.03 * unit(rng);
+  spec.drift_amplitude = 0.01 + 0.04 * unit(rng);
+  spec.range_g = 100;
+  spec.fs = kFs;
+  spec.seed = seed;
+  railcm::synth::TrainLayout layout;
+  if (auto s = railcm::synth::make_train_layout("X2", spec.n_coaches, spec.power_car_leading, layout); !s.ok()) {
+    die(s.message());
+  }
+  const double span = (layout.axles.back().offset - layout.axles.front().offset) / spec.speed;
+  spec.lead_in = 1.8 + 0.6 * unit(rng);
+  spec.lead_out = (kRecordSeconds - 0.5 / kFs) - spec.lead_in - span;
+  railcm::synth::Passage passage;
+  if (auto s = railcm::synth::synthesize(spec, passage); !s.ok()) die("synthesize: " + s.message());
+  if (passage.accel.size() != static_cast<size_t>(kRecordSeconds * kFs)) die("a recording is not 16000 samples");
+  return passage.accel;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string extension, path = "/tmp/railcm-bench-year.db";
+  long passages = 36500, pool_size = 500, batch = 0;
+  uint64_t seed = 1;
+  bool reuse = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) die("missing value after " + arg);
+      return argv[++i];
+    };
+    if (arg == "--extension") extension = value();
+    else if (arg == "--db") path = value();
+    else if (arg == "--passages") passages = std::atol(value().c_str());
+    else if (arg == "--pool") pool_size = std::atol(value().c_str());
+    else if (arg == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
+    else if (arg == "--batch") batch = std::atol(value().c_str());
+    else if (arg == "--reuse") reuse = true;
+    else die("unknown option " + arg);
+  }
+  if (extension.empty() || passages < 1 || pool_size < 1 || batch < 0) {
+    die("usage: bench_refresh_year --extension build/railcm.so [--db PATH] [--passages N] [--pool K] [--seed S] "
+        "[--batch B] [--reuse]");
+  }
+  if (!reuse) {
+    for (const char* suffix : {"", "-wal", "-shm"}) std::remove((path + suffix).c_str());
+  }
+  sqlite3* db = nullptr;
+  if (sqlite3_open(path.c_str(), &db) != SQLITE_OK) die("cannot open " + path);
+  sqlite3_db_config(db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 1, nullptr);
+  char* error = nullptr;
+  if (sqlite3_load_extension(db, extension.c_str(), nullptr, &error) != SQLITE_OK) {
+    die("cannot load " + extension + ": " + (error ? error : "?"));
+  }
+  std::printf("bench_refresh_year: %ld passages of 8 s at 2 kHz (7-car X2, one UIC60 crossing, 160 km/h), "
+              "%ld distinct recordings; %u hardware threads; load average %s\n",
+              passages, pool_size, std::thread::hardware_concurrency(), load_average().c_str());
+  exec(db, "PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON; SELECT railcm_migrate();");
+  if (!reuse) {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<std::vector<float>> pool(static_cast<size_t>(pool_size));
+    std::vector<std::thread> workers;
+    const unsigned n_threads = std::max(1u, std::thread::hardware_concurrency());
+    for (unsigned t = 0; t < n_threads; ++t) {
+      workers.emplace_back([&, t]() {
+        for (size_t k = t; k < pool.size(); k += n_threads) pool[k] = synthesize_one(seed * 1000003ULL + k);
+      });
+    }
+    for (auto& w : workers) w.join();
+    const double synth_s = seconds_since(start);
+    exec(db, "INSERT INTO crossings (crossing_id, location, name, design, direction, radius, installed_year, "
+             "sensor_range_g, fs, sensor_offset, line_speed) VALUES ('BENCH', 'bench', 'BENCH', 'UIC60', 'facing', "
+             "1200, 2012, 100, 2000, 0.6, 44.4444)");
+    exec(db, "BEGIN");
+    sqlite3_stmt* insert = nullptr;
+    if (sqlite3_prepare_v2(db, "INSERT INTO passages (crossing_id, t_start, fs, train_type, accel, source) "
+                               "VALUES ('BENCH', ?1, 2000, 'X2', ?2, ?3)", -1, &insert, nullptr) != SQLITE_OK) {
+      die(std::string("prepare: ") + sqlite3_errmsg(db));
+    }
+    const double step = 365.0 * 86400.0 / static_cast<double>(passages);
+    for (long i = 0; i < passages; ++i) {
+      const auto& accel = pool[static_cast<size_t>(i % pool_size)];
+      sqlite3_bind_double(insert, 1, kEpoch + std::floor(i * step * 1000.0) / 1000.0);
+      sqlite3_bind_blob(insert, 2, accel.data(), static_cast<int>(accel.size() * sizeof(float)), SQLITE_STATIC);
+      const std::string source = "pool-" + std::to_string(i % pool_size);
+      sqlite3_bind_text(insert, 3, source.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(insert) != SQLITE_DONE) die(std::string("insert: ") + sqlite3_errmsg(db));
+      sqlite3_reset(insert);
+    }
+    sqlite3_finalize(insert);
+    exec(db, "COMMIT");
+    std::printf("made: %ld recordings synthesized in %.1f s, %ld passages stored in %.1f s in total\n", pool_size,
+                synth_s, passages, seconds_since(start));
+  } else {
+    exec(db, "DELETE FROM passage_metrics; DELETE FROM crossing_daily; DELETE FROM alerts; DELETE FROM alert_state;");
+  }
+  const std::string sql = batch > 0 ? "SELECT cm_refresh(" + std::to_string(batch) + ")" : "SELECT cm_refresh()";
+  const std::string load_before = load_average();
+  const auto start = std::chrono::steady_clock::now();
+  sqlite3_stmt* refresh = nullptr;
+  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &refresh, nullptr) != SQLITE_OK) die(std::string("prepare: ") + sqlite3_errmsg(db));
+  if (sqlite3_step(refresh) != SQLITE_ROW) die(std::string("cm_refresh: ") + sqlite3_errmsg(db));
+  const double seconds = seconds_since(start);
+  std::printf("%s -> %s\n", sql.c_str(), reinterpret_cast<const char*>(sqlite3_column_text(refresh, 0)));
+  sqlite3_finalize(refresh);
+  const long long measured = [&] {
+    sqlite3_stmt* q = nullptr;
+    sqlite3_prepare_v2(db, "SELECT count(*) FROM passage_metrics WHERE c_v IS NOT NULL", -1, &q, nullptr);
+    sqlite3_step(q);
+    const long long n = sqlite3_column_int64(q, 0);
+    sqlite3_finalize(q);
+    return n;
+  }();
+  std::printf("\nrefresh of %ld passages: %.1f s wall, %.0f passages/s, %.2f ms per passage (wall), "
+              "%lld with C_v; target 20 s: %.2f x the target\n",
+              passages, seconds, passages / seconds, 1e3 * seconds / passages, measured, seconds / 20.0);
+  std::printf("load average before %s, after %s\n", load_before.c_str(), load_average().c_str());
+  sqlite3_close(db);
+  return 0;
+}
