@@ -260,7 +260,7 @@ Status crossing_kinematics(sqlite3* db, const std::string& crossing_id, const st
   RAILCM_RETURN_IF_ERROR(load_crossing_profiles(db, crossing_id, kLatestScan, profiles));
   const int stride = std::max(1, int(std::lround(0.001 / profiles.dy)));
   geo::RunningSurface surface;
-  RAILCM_RETURN_IF_ERROR(geo::profiles_to_surface(profiles, kTrajectoryStep, stride, surface));
+  RAILCM_RETURN_IF_ERROR(geo::profiles_to_surface(profiles, kTrajectoryStep, stride, surface, kHoleBridge));
   geo::KinematicsOptions options;
   options.wheel_radius = wheel_radius;
   options.step = kTrajectoryStep;
@@ -292,6 +292,10 @@ Status crossing_excitation(sqlite3* db, const std::string& crossing_id, const st
   sim::WheelTrajectory t;
   t.x = k.trajectory.x;
   t.z = k.trajectory.z;
+  // Heights relative to the wheel's on the approach: a worn wheel's smaller rolling radius is a
+  // constant offset of no dynamic consequence, and the run starts from level track.
+  const double approach = direction == "trailing" ? t.z.back() : t.z.front();
+  for (double& v : t.z) v -= approach;
   RAILCM_RETURN_IF_ERROR(t.validate("crossing excitation"));
   out = sim::SimExcitation();
   out.wheel[0][0] = t;

@@ -16,7 +16,8 @@
 //   that a later, direction-dependent model keeps this signature. The simulator's own
 //   direction is params.move: set it to the same value.
 // - out: the crossing-rail wheel of both wheelsets gets the stored wheel's trajectory over the
-//   crossing's latest scan (x from the nose tip, z in m, every 2 mm, constant beyond its ends);
+//   crossing's latest scan (x from the nose tip, z in m, every 2 mm, constant beyond its ends,
+//   relative to its height at the end the move comes from, so that the run starts level);
 //   the other rail's wheels are smooth. params is read only for checks (params.vehicle's
 //   wheel radius is the kinematics' radius).
 // - dip_angle (rad, positive for a dip) and transition (m from the nose tip): optional outputs
@@ -43,6 +44,7 @@ inline constexpr long long kLatestScan = std::numeric_limits<long long>::min();
 // Kinematics defaults for stored geometry (docs/geometry.md).
 inline constexpr double kTrajectoryStep = 0.002;     // m
 inline constexpr double kDipHalfWindow = 0.15;       // m, the paper's +-15 cm
+inline constexpr double kHoleBridge = 0.15;          // m, scan holes bridged along x for the wheel
 
 // A stored wheel profile; error naming the wheel if it is not there.
 Status load_wheel_profile(sqlite3* db, const std::string& wheel_id, geo::WheelProfile& out);

@@ -83,10 +83,12 @@ Status sample_crossing_profiles(const CrossingGeometry& g, double x_begin, doubl
   return Status::Ok();
 }
 
-Status profiles_to_surface(const CrossingProfiles& p, double dx, int lateral_stride, RunningSurface& out) {
+Status profiles_to_surface(const CrossingProfiles& p, double dx, int lateral_stride, RunningSurface& out,
+                           double fill_length) {
   RAILCM_RETURN_IF_ERROR(p.validate());
   if (!(dx > 0.0)) return Status::Error("dx = " + fmt_num(dx) + " m must be > 0");
   if (lateral_stride < 1) return Status::Error("lateral_stride = " + std::to_string(lateral_stride) + " must be >= 1");
+  if (!(fill_length >= 0.0)) return Status::Error("fill_length = " + fmt_num(fill_length) + " m must be >= 0");
   const double spacing = p.x[1] - p.x[0];
   out.x0 = p.x.front();
   out.dx = dx;
@@ -117,6 +119,28 @@ Status profiles_to_surface(const CrossingProfiles& p, double dx, int lateral_str
       const size_t k = size_t(i) * size_t(out.ny) + size_t(jo);
       out.z[k] = v;
       out.part[k] = std::isfinite(split) && p.y(j) < split ? RailPart::kNose : RailPart::kWing;
+    }
+  }
+  if (fill_length > 0.0) {
+    const int longest = int(std::floor(fill_length / dx + 1e-9));
+    for (int j = 0; j < out.ny; ++j) {
+      int last = -1;  // last row with data in this column
+      for (int i = 0; i < out.nx; ++i) {
+        const size_t k = size_t(i) * size_t(out.ny) + size_t(j);
+        if (std::isnan(out.z[k])) continue;
+        if (last >= 0 && i - last > 1 && i - last - 1 <= longest) {
+          const size_t a = size_t(last) * size_t(out.ny) + size_t(j);
+          if (out.part[a] == out.part[k]) {
+            for (int m = last + 1; m < i; ++m) {
+              const double t = double(m - last) / double(i - last);
+              const size_t q = size_t(m) * size_t(out.ny) + size_t(j);
+              out.z[q] = (1.0 - t) * out.z[a] + t * out.z[k];
+              out.part[q] = out.part[k];
+            }
+          }
+        }
+        last = i;
+      }
     }
   }
   return Status::Ok();

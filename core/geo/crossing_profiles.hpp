@@ -37,10 +37,14 @@ Status sample_crossing_profiles(const CrossingGeometry& g, double x_begin, doubl
                                 double y_end, double dy, CrossingProfiles& out);
 
 // The running surface the kinematics reads: profiles interpolated linearly in x to `dx`
-// (a sample is NaN if either neighbouring station lacks it; holes stay holes) and taken every
+// (a sample is NaN if either neighbouring station lacks it) and taken every
 // `lateral_stride`-th lateral sample (the profiles are already smoothed over 2 mm, so 1 mm is
-// enough for a 0.46 m wheel).
-Status profiles_to_surface(const CrossingProfiles& profiles, double dx, int lateral_stride, RunningSurface& out);
+// enough for a 0.46 m wheel). Scan holes up to `fill_length` along the track are bridged by
+// linear interpolation along x between data of the same rail (0: holes stay holes): a wheel
+// rides on the rail under a hole, not on its absence. The flangeway, a gap of most of a metre
+// along x in every lateral column, is never bridged.
+Status profiles_to_surface(const CrossingProfiles& profiles, double dx, int lateral_stride, RunningSurface& out,
+                           double fill_length = 0.0);
 
 // Height difference (m) between wing rail and nose, z_wing(x, y_wing) - z_nose(x, y_nose), at
 // the station nearest x (the paper's Figure 5: heights at representative lateral contact
