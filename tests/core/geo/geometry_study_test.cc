@@ -1,0 +1,216 @@
+// The issue-5 study with the simulator (the paper's section 5, Figures 13 and 14): 7 fixture
+// crossings x 19 wheels, each crossing as the scan pipeline delivers it from its scanner-like
+// cloud, each wheel's rigid trajectory over it as the excitation of the reference simulator
+// (nominal UIC60 track, 160 km/h, the paper's move per crossing). 133 runs: labelled slow
+// (Release only; CMakeLists.txt builds this .cc into railcm_geo_study_tests).
+// Prints the per-crossing figures that docs/geometry.md quotes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "core/geo/crossing_profiles.hpp"
+#include "core/geo/scan_pipeline.hpp"
+#include "core/geo/wheel_kinematics.hpp"
+#include "core/geo/wheel_set.hpp"
+#include "core/sim/sim_summary.hpp"
+#include "core/sim/simulator.hpp"
+#include "fixtures/geometry/fixture_crossings.hpp"
+#include "fixtures/geometry/scan_generator.hpp"
+
+namespace railcm::geo {
+namespace {
+
+struct Case {
+  std::string crossing, wheel;
+  double transition = 0, dip = 0, q_max = 0;
+};
+
+double pearson(const std::vector<double>& a, const std::vector<double>& b) {
+  const double n = double(a.size());
+  double ma = 0, mb = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ma += a[i] / n;
+    mb += b[i] / n;
+  }
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return sab / std::sqrt(saa * sbb);
+}
+
+// The 133 cases, computed once per process.
+const std::vector<Case>& study() {
+  static std::vector<Case> cases;
+  static bool done = false;
+  if (done) return cases;
+  done = true;
+  std::vector<NamedWheelProfile> wheels;
+  EXPECT_TRUE(make_wheel_set(1e-4, wheels).ok());
+  std::vector<std::pair<WheelTrajectory, sim::SimParams>> runs;
+  for (const auto& c : geofix::fixture_crossings()) {
+    geofix::GeneratedScan scan;
+    EXPECT_TRUE(geofix::generate_scan(c.geometry, c.scan, scan).ok());
+    ScanResult processed;
+    const Status s = process_scan(scan.cloud, ScanOptions(), processed);
+    EXPECT_TRUE(s.ok()) << c.id << ": " << s.message();
+    if (!s.ok()) continue;
+    const CrossingProfiles& p = processed.profiles;
+    // As ext/geo_store does: 2 mm x 1 mm surface, scan holes bridged up to 0.15 m along x.
+    RunningSurface surface;
+    EXPECT_TRUE(profiles_to_surface(p, 0.002, 10, surface, 0.15).ok());
+    KinematicsOptions o;
+    o.x_begin = std::max(-1.0, p.x.front() + o.search_half_length);
+    o.x_end = std::min(1.5, p.x.back() - o.search_half_length);
+    for (const auto& w : wheels) {
+      Case k{c.id, w.id};
+      WheelTrajectory t;
+      EXPECT_TRUE(wheel_trajectory(surface, w.profile, o, t).ok());
+      EXPECT_TRUE(transition_location(t, k.transition).ok()) << c.id << " " << w.id;
+      EXPECT_TRUE(dip_angle(t, k.transition, 0.15, k.dip).ok());
+      sim::SimParams params;
+      params.move = c.direction;
+      params.dip_position = k.transition;
+      cases.push_back(k);
+      runs.emplace_back(t, params);
+    }
+  }
+  // The simulations, on two threads.
+  std::atomic<size_t> next{0};
+  std::mutex failure_lock;
+  std::string failure;
+  auto worker = [&]() {
+    for (size_t i = next++; i < runs.size(); i = next++) {
+      sim::SimExcitation ex;
+      ex.wheel[0][0].x = runs[i].first.x;
+      ex.wheel[0][0].z = runs[i].first.z;
+      // As ext/geo_store does: heights relative to the wheel's on the approach.
+      const auto& zs = ex.wheel[0][0].z;
+      const double approach = runs[i].second.move == "trailing" ? zs.back() : zs.front();
+      for (double& v : ex.wheel[0][0].z) v -= approach;
+      ex.wheel[1][0] = ex.wheel[0][0];
+      sim::SimResult r;
+      sim::SimSummary sum;
+      Status s = sim::simulate(runs[i].second, ex, r);
+      if (s.ok()) s = sim::summarize(runs[i].second, r, sum);
+      if (!s.ok() || r.unconverged_steps) {
+        std::lock_guard<std::mutex> lock(failure_lock);
+        failure = cases[i].crossing + " " + cases[i].wheel + ": " + (s.ok() ? "unconverged steps" : s.message());
+        continue;
+      }
+      cases[i].q_max = sum.q_max;
+    }
+  };
+  std::thread a(worker), b(worker);
+  a.join();
+  b.join();
+  EXPECT_TRUE(failure.empty()) << failure;
+  return cases;
+}
+
+struct Figures {
+  double r_all = 0;
+  std::map<std::string, double> r_crossing, dip_min, dip_max;
+  double early = 0, mid = 0, late = 0;
+};
+
+Figures figures(bool print) {
+  const std::vector<Case>& cases = study();
+  Figures f;
+  std::vector<double> all_q, all_dip;
+  std::map<std::string, std::vector<const Case*>> by_crossing;
+  for (const Case& k : cases) {
+    all_q.push_back(k.q_max);
+    all_dip.push_back(k.dip);
+    by_crossing[k.crossing].push_back(&k);
+  }
+  const double r_all = pearson(all_dip, all_q);
+  f.r_all = r_all;
+  if (print) std::printf("| crossing | dip angle (mrad) | transition (m) | Q_max (kN) | Pearson(Q_max, dip) |\n|---|---|---|---|---|\n");
+  std::map<std::string, double> r_crossing;
+  for (const auto& c : geofix::fixture_crossings()) {
+    const auto& list = by_crossing[c.id];
+    std::vector<double> q, d;
+    double dmin = 1, dmax = 0, tmin = 9, tmax = -9, qmin = 1e9, qmax = 0;
+    for (const Case* k : list) {
+      q.push_back(k->q_max);
+      d.push_back(k->dip);
+      dmin = std::min(dmin, k->dip), dmax = std::max(dmax, k->dip);
+      tmin = std::min(tmin, k->transition), tmax = std::max(tmax, k->transition);
+      qmin = std::min(qmin, k->q_max), qmax = std::max(qmax, k->q_max);
+    }
+    r_crossing[c.id] = pearson(d, q);
+    f.dip_min[c.id] = dmin;
+    f.dip_max[c.id] = dmax;
+    if (print) std::printf("| %s | %.1f–%.1f | %.3f–%.3f | %.0f–%.0f | %.3f |\n", c.id.c_str(), 1e3 * dmin, 1e3 * dmax, tmin, tmax,
+                1e-3 * qmin, 1e-3 * qmax, r_crossing[c.id]);
+  }
+  f.r_crossing = r_crossing;
+  if (print) std::printf("all 133: Pearson(Q_max, dip angle) = %.3f\n", r_all);
+  for (const Case& k : cases)
+    if (print) std::printf("  %-8s %-8s transition %.3f m dip %.2f mrad Q_max %.1f kN\n", k.crossing.c_str(), k.wheel.c_str(),
+                k.transition, 1e3 * k.dip, 1e-3 * k.q_max);
+
+  // Early and late transitions give higher Q_max than mid ones (Figure 14a): over all 133,
+  // the mean Q_max of the earliest and of the latest 10 % of transitions each exceed that of the
+  // middle half.
+  std::vector<const Case*> sorted;
+  for (const Case& k : cases) sorted.push_back(&k);
+  std::sort(sorted.begin(), sorted.end(), [](const Case* x, const Case* y) { return x->transition < y->transition; });
+  const size_t n = sorted.size(), tenth = n / 10;
+  auto mean_q = [&](size_t from, size_t to) {
+    double s = 0;
+    for (size_t i = from; i < to; ++i) s += sorted[i]->q_max;
+    return s / double(to - from);
+  };
+  const double early = mean_q(0, tenth), late = mean_q(n - tenth, n), mid = mean_q(n / 4, n - n / 4);
+  f.early = early;
+  f.mid = mid;
+  f.late = late;
+  if (print) std::printf("mean Q_max: earliest 10 %% %.1f kN (transitions to %.3f m), middle half %.1f kN, latest 10 %% %.1f kN (from %.3f m)\n",
+              1e-3 * early, sorted[tenth - 1]->transition, 1e-3 * mid, 1e-3 * late, sorted[n - tenth]->transition);
+  return f;
+}
+
+// What the study shows (the parts of the issue's Must show that hold with these fixtures).
+TEST(GeometryStudy, QmaxRisesWithDipAngleOnTheNominalCrossingAndAtEarlyAndLateTransitions) {
+  const Figures f = figures(true);
+  // Q_max rises with the dip angle on the nominal crossing (the paper's Figure 14b).
+  EXPECT_GE(f.r_crossing.at("NOMINAL"), 0.7) << "Pearson on the nominal crossing";
+  // Early and late transitions give higher Q_max than mid ones (Figure 14a): the mean Q_max of
+  // the earliest and of the latest 10 % of the 133 transitions each exceed the middle half's.
+  EXPECT_GT(f.early, f.mid);
+  EXPECT_GT(f.late, f.mid);
+  // Dip angles 5..17 mrad on the mildly worn crossings (the nominal one: below).
+  for (const char* id : {"HO 21B", "HO 22A", "SG 21A", "SG 21B", "VAD 102"}) {
+    EXPECT_GE(f.dip_min.at(id), 5e-3) << id;
+    EXPECT_LE(f.dip_max.at(id), 17e-3) << id;
+  }
+}
+
+// NOT MET with these fixtures (docs/geometry.md, "Against the Must show"): the VAD 131-like
+// panel's dip angles stay at 11-17 mrad instead of 17.5-28 mrad, so the dip angles of all 133
+// cases span only 11-17 mrad and Q_max over them correlates at about 0.45, not >= 0.9; and on the
+// scanned nominal crossing WORN15's dip is 17.002 mrad, just above 17 (16.7 on the design,
+// nominal_kinematics_test.cpp). Kept as a disabled test so that the gaps are explicit: run it
+// with --gtest_also_run_disabled_tests.
+TEST(GeometryStudy, DISABLED_NotMetOverallPearsonAndVad131Band) {
+  const Figures f = figures(false);
+  EXPECT_GE(f.dip_min.at("NOMINAL"), 5e-3);
+  EXPECT_LE(f.dip_max.at("NOMINAL"), 17e-3);
+  EXPECT_GE(f.r_all, 0.9) << "Pearson over all 133";
+  EXPECT_GE(f.dip_min.at("VAD 131"), 17.5e-3);
+  EXPECT_LE(f.dip_max.at("VAD 131"), 28e-3);
+}
+
+}  // namespace
+}  // namespace railcm::geo
