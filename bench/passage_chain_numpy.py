@@ -654,6 +654,8 @@ def passage_metrics(accel, fs, range_g):
         m['flags'] |= FLAG_SPEED_RANGE
         return m
     try:
+        if m['saturated']:  # not reconstructed: no displacement, peaks or indicators anyway
+            raise ChainError('saturated')
         motion = reconstruct_motion(accel, fs, v)
         t_center = motion['t_center']
     except ChainError:
@@ -671,7 +673,8 @@ def passage_metrics(accel, fs, range_g):
         tc = t_center[cabin]
         m['t0'], m['t1'], m['t_center'] = tc - half, tc + half, tc
     if motion is None:
-        m['flags'] |= FLAG_NO_RECON
+        if not m['saturated']:
+            m['flags'] |= FLAG_NO_RECON
     else:
         m['f_highpass'] = motion['f_highpass']
         i0 = np.maximum(0.0, (motion['rest_times'] - 0.5 / v) * fs).astype(np.int64)

@@ -72,8 +72,12 @@ Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, Passag
   }
 
   // Bogies, train recognition and the reconstruction share one bogie detection.
+  // A saturated passage gets no displacement, peaks or indicators (the paper discards clipped
+  // recordings), so it is not reconstructed: only its bogies are found, for the train type and
+  // the window.
   MotionReconstruction motion;
-  const Status reconstructed = reconstruct_motion(accel, fs, v, in.axle_spacing, motion);
+  const Status reconstructed = m.saturated ? Status::Error("saturated: not reconstructed")
+                                           : reconstruct_motion(accel, fs, v, in.axle_spacing, motion);
   if (in.known_window) {
     m.window_t0 = in.known_window->first;
     m.window_t1 = in.known_window->second;
@@ -96,7 +100,7 @@ Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, Passag
       m.window_t0 = cabin.t0, m.window_t1 = cabin.t1, m.window_center = cabin.t_center;
     }
   }
-  if (!reconstructed.ok()) missing(m, kFlagNoReconstruction, reconstructed.message());
+  if (!reconstructed.ok() && !m.saturated) missing(m, kFlagNoReconstruction, reconstructed.message());
   if (reconstructed.ok()) {
     m.f_highpass = motion.f_highpass;
     // Noise on the unloaded track: acceleration RMS over the at-rest intervals.
