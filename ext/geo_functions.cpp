@@ -11,6 +11,7 @@
 #include "core/format.hpp"
 #include "core/geo/crossing_geometry.hpp"
 #include "core/geo/crossing_profiles.hpp"
+#include "core/geo/fatigue_area.hpp"
 #include "core/geo/point_cloud.hpp"
 #include "core/geo/scan_pipeline.hpp"
 #include "core/geo/wheel_set.hpp"
@@ -222,6 +223,33 @@ void geo_height_difference(Call& call) {
   call.result_double(d);
 }
 
+// The fatigue area over every stored wheel: the shortest stretch holding `share` of their
+// transitions (default 0.9).
+void geo_fatigue_area(Call& call) {
+  sqlite3* db = db_of(call);
+  const std::string crossing_id(call.text(0, "crossing_id"));
+  const std::string direction = direction_arg(call, 1);
+  const double share = call.has(2) ? call.real(2, "share") : 0.9;
+  if (!(share > 0 && share <= 1)) call.fail_arg(2, "share", "= " + fmt_num(share) + " must be in (0, 1]");
+  std::vector<std::string> wheels;
+  {
+    Statement q(call, db, "SELECT wheel_id FROM wheel_profiles ORDER BY wheel_id");
+    while (q.step()) wheels.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0)));
+  }
+  if (wheels.empty()) call.fail("no wheel profiles stored (geo_load_wheel_set())");
+  std::vector<double> transitions;
+  for (const std::string& w : wheels) {
+    CrossingKinematics k;
+    call.check(crossing_kinematics(db, crossing_id, w, direction, sim::VehicleParams().wheel_radius, k));
+    transitions.push_back(k.transition);
+  }
+  geo::FatigueArea area;
+  call.check(geo::fatigue_area(transitions, share, area));
+  call.result_text("{\"x_from\":" + fmt_num(area.x_from) + ",\"x_to\":" + fmt_num(area.x_to) + ",\"length\":" +
+                   fmt_num(area.length()) + ",\"inside\":" + std::to_string(area.inside) + ",\"wheels\":" +
+                   std::to_string(area.total) + "}");
+}
+
 }  // namespace
 
 const std::vector<ScalarFunction>& geo_scalar_functions() {
@@ -235,6 +263,7 @@ const std::vector<ScalarFunction>& geo_scalar_functions() {
       {"geo_transition", guarded<geo_transition>, 2, 3, kCostly},
       {"geo_dip_angle", guarded<geo_dip_angle>, 2, 3, kCostly},
       {"geo_height_difference", guarded<geo_height_difference>, 2, 4, kCostly},
+      {"geo_fatigue_area", guarded<geo_fatigue_area>, 1, 3, kCostly},
   };
   return table;
 }

@@ -142,7 +142,8 @@ INSERT INTO expected_geo VALUES
   ('geo_import_scan', 3), ('geo_import_scan', 4),
   ('geo_wheel_z', 2), ('geo_cone_angle', 1),
   ('geo_transition', 2), ('geo_transition', 3), ('geo_dip_angle', 2), ('geo_dip_angle', 3),
-  ('geo_height_difference', 2), ('geo_height_difference', 3), ('geo_height_difference', 4);
+  ('geo_height_difference', 2), ('geo_height_difference', 3), ('geo_height_difference', 4),
+  ('geo_fatigue_area', 1), ('geo_fatigue_area', 2), ('geo_fatigue_area', 3);
 SELECT coalesce((SELECT 'geo missing or unexpected: ' || group_concat(name || '/' || narg, ', ') FROM (
   SELECT * FROM (SELECT name, narg FROM expected_geo EXCEPT SELECT name, narg FROM pragma_function_list WHERE name GLOB 'geo_*')
   UNION ALL

@@ -121,6 +121,18 @@ class Geo(unittest.TestCase):
         self.assertEqual(self.one("SELECT geo_dip_angle('DESIGN', 'S1002', 'trailing')"),
                          self.one("SELECT geo_dip_angle('DESIGN', 'S1002', 'facing')"))
 
+    def test_fatigue_area_over_the_wheel_set(self):
+        import json
+        wheels = [r[0] for r in self.conn.execute("SELECT wheel_id FROM wheel_profiles")]
+        t = sorted(self.one("SELECT geo_transition('DESIGN', ?)", w) for w in wheels)
+        for share in (0.5, 0.9):
+            a = json.loads(self.one("SELECT geo_fatigue_area('DESIGN', 'facing', ?)", share))
+            k = math.ceil(share * len(t) - 1e-9)
+            best = min(t[i + k - 1] - t[i] for i in range(len(t) - k + 1))
+            self.assertAlmostEqual(a["length"], best, delta=1e-9)
+            self.assertEqual(a["wheels"], len(t))
+            self.assertGreaterEqual(a["inside"], k)
+
     def test_height_difference_closed_form(self):
         # Nominal crossing at x = 0.3 m: nose top -6 mm * (1 - 0.3 / 0.518), 7.5 mm from the nose's
         # running edge (y = -32.5 mm) on its 13 mm corner; the wing rail's top at ToR there.
