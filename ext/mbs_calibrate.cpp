@@ -1,15 +1,326 @@
-// mbs_calibrate(crossing_id [, options_json]): see ext/mbs_jobs.hpp (work in progress).
+// mbs_calibrate(crossing_id [, options_json]): the paper's section 6. The crossing's track
+// parameters (ballast stiffness and damping, EV-60E pad stiffness and damping, voided sleepers
+// 0..4 and their void depth, crossing-rail bending factor) are fitted to the sleeper
+// displacements of the measured passages nearest its dominant speed: the two-step grid search,
+// the automated optimiser, or both (core/calib). Each method's result is a calibrations row with
+// its whole trace in calibration_trace; the lowest objective becomes the crossing's chosen
+// calibration. The simulations run on all cores; progress (simulations done) goes to the
+// request row when working for one. SQLITE_DIRECTONLY.
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/calib/calibration_problem.hpp"
+#include "core/calib/params_text.hpp"
+#include "core/calib/track_search.hpp"
+#include "core/format.hpp"
+#include "core/io/json_object.hpp"
 #include "ext/functions.hpp"
+#include "ext/geo_store.hpp"
 #include "ext/mbs_jobs.hpp"
+#include "ext/sql_exec.hpp"
 
 namespace railcm::ext {
+namespace {
 
-std::string run_calibration(const Call& call, sqlite3*, const std::string&, std::string_view, long long) {
-  call.fail("calibration is not available yet");
+struct CalibrateOptions {
+  std::string method = "optimiser";  // 'optimiser', 'grid' or 'both'
+  long long passages = 6;            // measured passages nearest the dominant speed
+  long long threads = 0;
+  bool choose = true;                // the best result becomes the crossing's calibration
+  std::vector<JsonMember> sim_overrides;  // resolution etc.
+};
+
+CalibrateOptions parse_calibrate_options(const Call& call, std::string_view text) {
+  CalibrateOptions o;
+  std::vector<JsonMember> members;
+  const Status s = parse_flat_json_object(text.empty() ? std::string_view("{}") : text, members);
+  if (!s.ok()) call.fail("options_json: " + s.message());
+  for (const JsonMember& m : members) {
+    const auto* number = std::get_if<double>(&m.value);
+    const auto* str = std::get_if<std::string>(&m.value);
+    const auto* boolean = std::get_if<bool>(&m.value);
+    if (m.key == "method") {
+      if (!str || (*str != "optimiser" && *str != "grid" && *str != "both" && *str != "evaluate")) {
+        call.fail("options_json: \"method\" must be 'optimiser', 'grid', 'both' or 'evaluate'");
+      }
+      o.method = *str;
+    } else if (m.key == "passages" || m.key == "threads") {
+      if (!number || *number < (m.key == "passages" ? 1 : 0) || *number != std::floor(*number) || *number > 1000) {
+        call.fail("options_json: \"" + m.key + "\" must be a whole number" + (m.key == "passages" ? " >= 1" : " >= 0"));
+      }
+      (m.key == "passages" ? o.passages : o.threads) = static_cast<long long>(*number);
+    } else if (m.key == "choose") {
+      if (!boolean && !number) call.fail("options_json: \"choose\" must be true or false");
+      o.choose = boolean ? *boolean : *number != 0;
+    } else {
+      o.sim_overrides.push_back(m);
+    }
+  }
+  return o;
 }
 
+std::vector<calib::MeasuredPassage> nearest_passages(const Call& call, sqlite3* db, const std::string& crossing_id,
+                                                      double line_speed, long long count, std::string& ids) {
+  Statement q(call, db,
+              "SELECT p.passage_id, p.accel, p.fs, m.speed, m.t0, m.t1 FROM passages AS p "
+              "JOIN passage_metrics AS m USING (passage_id) WHERE p.crossing_id = ?1 AND m.speed IS NOT NULL "
+              "AND m.t0 IS NOT NULL AND m.t1 IS NOT NULL AND m.saturated = 0 "
+              "ORDER BY abs(m.speed - ?2), p.passage_id LIMIT ?3");
+  sqlite3_bind_text(q.get(), 1, crossing_id.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_double(q.get(), 2, line_speed);
+  sqlite3_bind_int64(q.get(), 3, count);
+  std::vector<calib::MeasuredPassage> out;
+  while (q.step()) {
+    sqlite3_stmt* s = q.get();
+    calib::MeasuredPassage p;
+    const std::string error =
+        decode_float32(sqlite3_column_blob(s, 1), static_cast<size_t>(sqlite3_column_bytes(s, 1)), p.accel);
+    if (!error.empty()) call.fail("passage " + std::to_string(sqlite3_column_int64(s, 0)) + ": accel: " + error);
+    p.fs = sqlite3_column_double(s, 2);
+    p.speed = sqlite3_column_double(s, 3);
+    p.t_center = 0.5 * (sqlite3_column_double(s, 4) + sqlite3_column_double(s, 5));
+    ids += (ids.empty() ? "" : ",") + std::to_string(sqlite3_column_int64(s, 0));
+    out.push_back(std::move(p));
+  }
+  if (out.empty()) {
+    call.fail("crossing '" + crossing_id + "' has no measured passage with speed and bogie window "
+              "(import passages and run cm_refresh first)");
+  }
+  return out;
+}
+
+double estimated_grid_total(const calib::SearchSpace& space, const calib::GridOptions& g) {
+  const double pads = space.pads ? static_cast<double>(g.coarse_pad_stiffness.size()) : 1.0;
+  const double coarse = (1.0 + space.max_voided_sleepers * static_cast<double>(g.coarse_void_depth.size())) *
+                        static_cast<double>(g.coarse_ballast_stiffness.size()) * pads;
+  const double steps = 2.0 * g.fine_half_steps + 1;
+  const double fine = steps * steps * (space.pads ? steps : 1.0) * static_cast<double>(g.fine_damping_factors.size()) *
+                      static_cast<double>(g.fine_bending.size());
+  return coarse + fine;
+}
+
+void bind_parameters(sqlite3_stmt* s, int first, const calib::TrackParameters& t, const calib::SearchSpace& space) {
+  sqlite3_bind_double(s, first, t.ballast_stiffness);
+  sqlite3_bind_double(s, first + 1, t.ballast_damping);
+  if (space.pads) {
+    sqlite3_bind_double(s, first + 2, t.pad_stiffness);
+    sqlite3_bind_double(s, first + 3, t.pad_damping);
+  } else {
+    sqlite3_bind_null(s, first + 2);
+    sqlite3_bind_null(s, first + 3);
+  }
+  sqlite3_bind_int(s, first + 4, t.voided_sleepers);
+  sqlite3_bind_double(s, first + 5, t.void_depth);
+  sqlite3_bind_double(s, first + 6, t.rail_bending_factor);
+}
+
+std::string num(double x) { return std::isfinite(x) ? fmt_num(x) : std::string("null"); }
+
+}  // namespace
+
+std::string run_calibration(const Call& call, sqlite3* db, const std::string& crossing_id, std::string_view options_text,
+                            long long request_id) {
+  const auto start_time = std::chrono::steady_clock::now();
+  const CalibrateOptions o = parse_calibrate_options(call, options_text);
+  sim::SimParams base = crossing_nominal_params(call, db, crossing_id);
+  const double line_speed = base.speed;
+  base.distance = calib::kCalibrationDistance;
+  base.time_step = calib::kCalibrationTimeStep;
+  base.element_length = calib::kCalibrationElementLength;
+  for (const JsonMember& m : o.sim_overrides) {
+    Status s = Status::Ok();
+    if (const auto* number = std::get_if<double>(&m.value)) {
+      s = sim::set_param(base, m.key, *number);
+    } else if (const auto* text = std::get_if<std::string>(&m.value)) {
+      s = sim::set_param(base, m.key, std::string_view(*text));
+    } else {
+      s = Status::Error("key \"" + m.key + "\" must be a number or a string");
+    }
+    if (!s.ok()) call.fail("options_json: " + s.message());
+  }
+  if (const Status v = base.validate(); !v.ok()) call.fail("crossing '" + crossing_id + "': " + v.message());
+
+  // The simulated wheel: S1002 over the crossing's stored geometry (else the parametric dip).
+  sim::SimExcitation excitation;
+  std::string excitation_kind = "parametric";
+  if (crossing_has_geometry(call, db, crossing_id)) {
+    double dip = NAN, transition = NAN;
+    const Status s = crossing_excitation(db, crossing_id, "S1002", base.move, base, excitation, &dip, &transition);
+    if (!s.ok()) call.fail("excitation of S1002 at '" + crossing_id + "': " + s.message());
+    base.dip_position = transition;
+    excitation_kind = "geometry";
+  } else {
+    call.check(sim::make_dip_excitation(base, excitation));
+  }
+
+  std::string passage_ids;
+  const std::vector<calib::MeasuredPassage> passages =
+      nearest_passages(call, db, crossing_id, line_speed, o.passages, passage_ids);
+  const calib::SearchSpace space = calib::search_space_for(base.design);
+  calib::CalibrationProblem problem;
+  call.check(calib::make_calibration_problem(base, excitation, space, passages, problem));
+  const calib::TrackParameters start = space.start(base);
+
+  const unsigned threads = worker_threads(o.threads, 64);
+  const calib::GridOptions grid_options;
+  const calib::OptimiserOptions optimiser_options;
+  long long done = 0;
+  long long total = 1;  // the nominal evaluation
+  if (o.method != "optimiser") total += static_cast<long long>(estimated_grid_total(space, grid_options));
+  if (o.method != "grid") total += 16 + optimiser_options.keep * 7 * optimiser_options.max_iterations;
+  bool stopped = false;
+  auto progress = [&](long long more) {
+    done += more;
+    if (request_id > 0) {
+      Transaction txn(call, db);
+      report_progress(call, db, request_id, done, std::max(done, total));
+      txn.commit();
+    }
+  };
+  const calib::BatchObjective objective = [&](const std::vector<calib::TrackParameters>& points,
+                                              std::vector<calib::Evaluation>& values) {
+    if (interrupted(db)) {
+      stopped = true;
+      return false;
+    }
+    calib::evaluate_batch(problem, points, threads, values);
+    progress(static_cast<long long>(points.size()));
+    return true;
+  };
+
+  // The nominal parameters' objective, for comparison.
+  calib::TrackParameters nominal;
+  nominal.ballast_stiffness = base.ballast_stiffness, nominal.ballast_damping = base.ballast_damping;
+  nominal.pad_stiffness = base.pad_stiffness_value(), nominal.pad_damping = base.pad_damping_value();
+  nominal.voided_sleepers = base.voided_sleepers, nominal.void_depth = base.void_depth;
+  nominal.rail_bending_factor = base.rail_bending_factor;
+  std::vector<calib::Evaluation> nominal_eval;
+  if (!objective({nominal}, nominal_eval)) call.fail("interrupted before the calibration started");
+  const double nominal_objective = nominal_eval[0].objective;
+  if (o.method == "evaluate") {  // the objective at the given parameters only; nothing stored
+    if (!nominal_eval[0].error.empty()) call.fail(nominal_eval[0].error);
+    return "{\"crossing_id\":\"" + crossing_id + "\",\"passages\":" + std::to_string(passages.size()) +
+           ",\"objective\":" + num(nominal_objective) + ",\"measured_spread\":" +
+           num(std::sqrt(problem.measured_spread)) + "}";
+  }
+
+  struct Outcome {
+    std::string method;
+    calib::SearchResult result;
+    double seconds = 0;
+    long long id = 0;
+  };
+  std::vector<Outcome> outcomes;
+  for (const char* method : {"grid", "optimiser"}) {
+    if (o.method != "both" && o.method != method) continue;
+    Outcome out;
+    out.method = method;
+    const auto t0 = std::chrono::steady_clock::now();
+    const Status s = out.method == "grid" ? calib::grid_search(space, start, grid_options, objective, out.result)
+                                          : calib::optimise(space, start, optimiser_options, objective, out.result);
+    call.check(s);
+    if (stopped || out.result.stopped) {
+      call.fail("interrupted after " + std::to_string(done) + " simulations; nothing of this calibration is stored");
+    }
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    outcomes.push_back(std::move(out));
+  }
+
+  // Store every method's result and trace; the lowest objective becomes the chosen calibration.
+  size_t best = 0;
+  for (size_t k = 1; k < outcomes.size(); ++k) {
+    if (outcomes[k].result.objective < outcomes[best].result.objective) best = k;
+  }
+  const std::string code = reference_code_version();
+  Transaction txn(call, db);
+  if (o.choose) {
+    Statement clear(call, db, "UPDATE calibrations SET chosen = 0 WHERE crossing_id = ?1 AND chosen = 1");
+    sqlite3_bind_text(clear.get(), 1, crossing_id.c_str(), -1, SQLITE_TRANSIENT);
+    clear.step();
+  }
+  Statement insert(call, db,
+                   "INSERT INTO calibrations (crossing_id, method, chosen, ballast_stiffness, ballast_damping, "
+                   "pad_stiffness, pad_damping, voided_sleepers, void_depth, rail_bending_factor, params_json, objective, "
+                   "nominal_objective, simulations, passages, passage_ids, speed, seconds, options, code_version, "
+                   "created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, "
+                   "?19, ?20, ?21)");
+  Statement trace(call, db,
+                  "INSERT INTO calibration_trace (calibration_id, step, phase, ballast_stiffness, ballast_damping, "
+                  "pad_stiffness, pad_damping, voided_sleepers, void_depth, rail_bending_factor, objective, note) "
+                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+  const std::string options_copy(options_text);
+  for (size_t k = 0; k < outcomes.size(); ++k) {
+    Outcome& out = outcomes[k];
+    sqlite3_stmt* s = insert.get();
+    insert.reset();
+    sqlite3_bind_text(s, 1, crossing_id.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(s, 2, out.method.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int(s, 3, o.choose && k == best ? 1 : 0);
+    bind_parameters(s, 4, out.result.best, space);
+    const std::string params = calib::track_parameters_json(out.result.best, space);
+    sqlite3_bind_text(s, 11, params.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_double(s, 12, out.result.objective);
+    if (std::isfinite(nominal_objective)) sqlite3_bind_double(s, 13, nominal_objective);
+    sqlite3_bind_int(s, 14, out.result.simulations);
+    sqlite3_bind_int64(s, 15, static_cast<long long>(passages.size()));
+    sqlite3_bind_text(s, 16, passage_ids.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_double(s, 17, base.speed);
+    sqlite3_bind_double(s, 18, out.seconds);
+    sqlite3_bind_text(s, 19, options_copy.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(s, 20, code.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_double(s, 21, unix_now());
+    insert.step();
+    out.id = sqlite3_last_insert_rowid(db);
+    int step = 0;
+    for (const calib::TraceEntry& e : out.result.trace) {
+      sqlite3_stmt* t = trace.get();
+      trace.reset();
+      sqlite3_bind_int64(t, 1, out.id);
+      sqlite3_bind_int(t, 2, ++step);
+      sqlite3_bind_text(t, 3, e.phase.c_str(), -1, SQLITE_TRANSIENT);
+      bind_parameters(t, 4, e.parameters, space);
+      if (std::isfinite(e.objective)) sqlite3_bind_double(t, 11, e.objective);
+      if (!e.note.empty()) sqlite3_bind_text(t, 12, e.note.c_str(), -1, SQLITE_TRANSIENT);
+      trace.step();
+    }
+  }
+  report_progress(call, db, request_id, done, done);
+  txn.commit();
+
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  std::string json = "{\"crossing_id\":\"" + crossing_id + "\",\"excitation\":\"" + excitation_kind +
+                     "\",\"passages\":" + std::to_string(passages.size()) + ",\"nominal_objective\":" +
+                     num(nominal_objective) + ",\"measured_spread\":" + num(std::sqrt(problem.measured_spread)) +
+                     ",\"chosen\":" + (o.choose ? std::to_string(outcomes[best].id) : std::string("null")) +
+                     ",\"calibrations\":[";
+  for (size_t k = 0; k < outcomes.size(); ++k) {
+    const Outcome& out = outcomes[k];
+    json += (k ? ",{" : "{") + std::string("\"calibration_id\":") + std::to_string(out.id) + ",\"method\":\"" +
+            out.method + "\",\"objective\":" + num(out.result.objective) + ",\"simulations\":" +
+            std::to_string(out.result.simulations) + ",\"seconds\":" + fmt_num(out.seconds) +
+            ",\"parameters\":" + calib::track_parameters_json(out.result.best, space) + "}";
+  }
+  return json + "],\"seconds\":" + fmt_num(seconds) + "}";
+}
+
+namespace {
+
+void mbs_calibrate(Call& call) {
+  sqlite3* db = sqlite3_context_db_handle(call.context());
+  require_autocommit(call, db);
+  const std::string crossing(call.text(0, "crossing_id"));
+  const std::string options = call.has(1) ? std::string(call.text(1, "options_json")) : std::string("{}");
+  call.result_text(run_calibration(call, db, crossing, options, 0));
+}
+
+}  // namespace
+
 const std::vector<ScalarFunction>& calibrate_functions() {
-  static const std::vector<ScalarFunction> table = {};
+  static const std::vector<ScalarFunction> table = {
+      {"mbs_calibrate", guarded<mbs_calibrate>, 1, 2, kCostly},
+  };
   return table;
 }
 

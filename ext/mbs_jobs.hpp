@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "core/sim/sim_params.hpp"
 #include "ext/sql_function.hpp"
 
 namespace railcm::ext {
@@ -24,6 +25,12 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
 // mbs_calibrate's work (ext/mbs_calibrate.cpp); same conventions.
 std::string run_calibration(const Call& call, sqlite3* db, const std::string& crossing_id, std::string_view options,
                             long long request_id);
+
+// The crossing's nominal simulator parameters: defaults, then its design, direction (move),
+// sensor_offset (sensor_position) and line_speed (speed). Fails naming a missing crossing.
+sim::SimParams crossing_nominal_params(const Call& call, sqlite3* db, const std::string& crossing_id);
+// True when the crossing has a stored scan (crossing_excitation can be used).
+bool crossing_has_geometry(const Call& call, sqlite3* db, const std::string& crossing_id);
 
 // UPDATE mbs_requests SET done, total, updated_at (no transaction of its own; no-op for id <= 0).
 void report_progress(const Call& call, sqlite3* db, long long request_id, long long done, long long total);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/calib/params_text.hpp"
+#include "core/calib/window_summary.hpp"
 #include "core/format.hpp"
 #include "core/geo/wheel_set.hpp"
 #include "core/io/json_object.hpp"
@@ -114,8 +115,10 @@ std::string column_text(sqlite3_stmt* s, int i) {
   return t ? reinterpret_cast<const char*>(t) : "";
 }
 
+}  // namespace
+
 // The crossing's nominal parameters: its design, dominant speed, direction and sensor position.
-sim::SimParams nominal_params(const Call& call, sqlite3* db, const std::string& crossing_id) {
+sim::SimParams crossing_nominal_params(const Call& call, sqlite3* db, const std::string& crossing_id) {
   Statement q(call, db, "SELECT design, direction, sensor_offset, line_speed FROM crossings WHERE crossing_id = ?1");
   sqlite3_bind_text(q.get(), 1, crossing_id.c_str(), -1, SQLITE_TRANSIENT);
   if (!q.step()) call.fail("no crossing '" + crossing_id + "' in crossings");
@@ -130,6 +133,8 @@ sim::SimParams nominal_params(const Call& call, sqlite3* db, const std::string& 
   p.speed = sqlite3_column_double(s, 3);
   return p;
 }
+
+namespace {
 
 bool table_exists(const Call& call, sqlite3* db, const char* name) {
   Statement q(call, db, "SELECT 1 FROM sqlite_master WHERE type IN ('table', 'view') AND name = ?1");
@@ -184,10 +189,14 @@ struct Run {
 // The wheel's excitation: its trajectory over the crossing's latest stored scan (ext/geo_store,
 // 'geometry'); without a stored scan (or wheel), the parametric dip of the params stands in
 // for every wheel ('parametric'), unless the options ask for 'geometry'.
-bool has_geometry(const Call& call, sqlite3* db, const std::string& crossing_id) {
+}  // namespace
+
+bool crossing_has_geometry(const Call& call, sqlite3* db, const std::string& crossing_id) {
   long long scan_date = 0;
   return table_exists(call, db, "crossing_scans") && latest_scan_date(db, crossing_id, scan_date).ok();
 }
+
+namespace {
 
 void make_excitation(const Call& call, sqlite3* db, const std::string& crossing_id, const ReferenceOptions& o,
                      bool geometry, Run& run) {
@@ -222,7 +231,8 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
                           long long request_id) {
   const auto start = std::chrono::steady_clock::now();
   const ReferenceOptions o = parse_options(call, options_text);
-  sim::SimParams nominal = nominal_params(call, db, crossing_id);
+  sim::SimParams nominal = crossing_nominal_params(call, db, crossing_id);
+  nominal.distance = calib::kReferenceDistance;
   apply_overrides(call, o.sim_overrides, nominal);
   if (const Status v = nominal.validate(); !v.ok()) call.fail("crossing '" + crossing_id + "': " + v.message());
 
@@ -254,7 +264,7 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
   // Every run's inputs, then which of them are already stored with the same hash and code.
   const std::string code = reference_code_version();
   std::vector<Run> runs;
-  const bool geometry = has_geometry(call, db, crossing_id);
+  const bool geometry = crossing_has_geometry(call, db, crossing_id);
   for (const auto& [set_name, params] : sets) {
     for (const std::string& wheel : wheels) {
       Run run;
@@ -306,7 +316,7 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
     try {
       sim::SimResult result;
       Status s = sim::simulate(run.params, run.excitation, result);
-      if (s.ok()) s = sim::summarize(run.params, result, run.summary);
+      if (s.ok()) s = calib::window_summary(run.params, result, calib::kWindowHalfLength, run.summary);
       if (!s.ok()) run.error = s.message();
       run.unconverged_steps = result.unconverged_steps;
       run.seconds = result.seconds;

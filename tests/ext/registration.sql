@@ -36,7 +36,8 @@ INSERT INTO expected_function VALUES
   ('cm_refresh', 's', 0, 'direct'), ('cm_refresh', 's', 1, 'direct'),
   ('mbs_summary', 's', 1, 'direct'),
   ('mbs_reference', 's', 1, 'direct'), ('mbs_reference', 's', 2, 'direct'),
-  ('mbs_process_requests', 's', 0, 'direct'), ('mbs_process_requests', 's', 1, 'direct');
+  ('mbs_process_requests', 's', 0, 'direct'), ('mbs_process_requests', 's', 1, 'direct'),
+  ('mbs_calibrate', 's', 1, 'direct'), ('mbs_calibrate', 's', 2, 'direct');
 
 CREATE TEMP VIEW railcm_function AS
   SELECT name, type, narg, enc, flags FROM pragma_function_list

@@ -79,11 +79,22 @@ class ReferenceTest(unittest.TestCase):
             self.assertAlmostEqual(params["speed"], 44.4444, places=12)
             self.assertAlmostEqual(params["sensor_position"], 0.35, places=12)
             self.assertAlmostEqual(r[14], 44.4444, places=12)
-            # ... and reproduce the stored summary through mbs_summary, an independent SQL path.
+            # ... and reproduce the stored numbers through other SQL paths: Q_max of the run by
+            # mbs_summary; C over the 10 m window (bogie centre within 5 m of the sensor) of the
+            # run's measured acceleration by cm_indicator, as for a measured passage; the
+            # peaks (within the window) by mbs_summary.
+            self.assertEqual(params["distance"], 14)
             again = json.loads(self.conn.execute("SELECT mbs_summary(?)", (r[9],)).fetchone()[0])
-            for k, key in enumerate(["q_max", "peak_u", "peak_v", "peak_a", "c_u", "c_v", "c_a"]):
-                self.assertAlmostEqual(r[2 + k], again[key], delta=1e-9 * abs(again[key]),
-                                       msg="%s of %s: stored %r, mbs_summary %r" % (key, r[0], r[2 + k], again[key]))
+            self.assertAlmostEqual(r[2], again["q_max"], delta=1e-9 * again["q_max"])
+            t0, t1 = 2.0 / r[14], 12.0 / r[14]
+            for k, gamma in enumerate("uva"):
+                c = self.conn.execute("SELECT cm_indicator(ts_from_json(json_group_array(a)), 2000, ?, 1, 0.2, ?, ?, ?) "
+                                      "FROM mbs_simulate(?)", (r[14], gamma, t0, t1, r[9])).fetchone()[0]
+                self.assertAlmostEqual(r[6 + k], c, delta=1e-6 * c, msg="C_%s of %s" % (gamma, r[0]))
+            # The peaks of the run lie inside the window (the bogie over the sensor), so the
+            # windowed peaks equal mbs_summary's whole-run ones.
+            for k, key in enumerate(["peak_u", "peak_v", "peak_a"]):
+                self.assertAlmostEqual(r[3 + k], again[key], delta=1e-9 * again[key], msg=key)
         # Unchanged inputs: nothing recomputed, rows untouched.
         summary = json.loads(self.conn.execute("SELECT mbs_reference('SG 21A', ?)", (options(wheels=3),)).fetchone()[0])
         self.assertEqual((summary["computed"], summary["skipped"]), (1, 2), summary)

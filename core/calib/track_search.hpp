@@ -1,0 +1,80 @@
+// The two searches of the calibration (the paper's section 6): the two-step brute-force grid
+// search (a coarse grid over the whole space, then a fine grid around its best point, with fine
+// steps of half the recovery tolerances), and an automated optimiser for the mixed-integer
+// problem: seeds over the void count and depth, then Levenberg-Marquardt on the displacement
+// residuals in the continuous parameters (forward-difference Jacobians) from the best seeds
+// of different void counts. Both record every evaluation.
+#pragma once
+
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/calib/track_parameters.hpp"
+#include "core/eigen_types.hpp"
+#include "core/status.hpp"
+
+namespace railcm::calib {
+
+struct Evaluation {
+  double objective = std::numeric_limits<double>::quiet_NaN();  // m (RMS displacement difference)
+  Vec residual;        // the differences whose RMS is the objective, for Levenberg-Marquardt
+  std::string error;   // a simulation that failed: its objective is NaN
+};
+
+// Evaluates a batch of parameter sets (the caller may spread it over threads) in order;
+// returns false to stop the search (an interrupt).
+using BatchObjective = std::function<bool(const std::vector<TrackParameters>&, std::vector<Evaluation>&)>;
+
+struct TraceEntry {
+  std::string phase;  // 'coarse', 'fine', 'optimiser'
+  TrackParameters parameters;
+  double objective = std::numeric_limits<double>::quiet_NaN();
+  std::string note;
+};
+
+struct SearchResult {
+  TrackParameters best;
+  double objective = std::numeric_limits<double>::infinity();
+  int simulations = 0;
+  bool stopped = false;  // the objective asked to stop
+  std::vector<TraceEntry> trace;
+};
+
+struct GridOptions {
+  // Coarse grid: every void count, these depths (for counts > 0), ballast and pad stiffness;
+  // damping and bending factor at the start point.
+  std::vector<double> coarse_void_depth{0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3, 2.5e-3};
+  std::vector<double> coarse_ballast_stiffness{10e6, 14.142e6, 20e6, 28.284e6, 40e6};
+  std::vector<double> coarse_pad_stiffness{30e6, 60e6, 120e6};
+  // Fine grid around the coarse best (its void count): +-fine_half_steps steps of half the
+  // tolerances (void depth 0.1 mm, ballast stiffness 7 %, pad stiffness 12 %), enough to span
+  // the coarse cell, and these damping factors and bending factors.
+  int fine_half_steps = 3;
+  double fine_void_depth_step = 0.1e-3;
+  double fine_ballast_ratio = 1.07;
+  double fine_pad_ratio = 1.12;
+  std::vector<double> fine_damping_factors{0.7, 1.0, 1.0 / 0.7};
+  std::vector<double> fine_bending{0.8, 0.875, 0.95};
+  int batch = 8;  // evaluations per call of the objective
+};
+
+struct OptimiserOptions {
+  // Seeds: every void count at these depths (the other parameters at the start point); the
+  // `keep` best seeds of different void counts are refined by Levenberg-Marquardt.
+  std::vector<double> seed_void_depth{0.6e-3, 1.4e-3, 2.2e-3};
+  int keep = 2;
+  int max_iterations = 7;        // Levenberg-Marquardt steps for each kept seed
+  double difference_step = 0.04; // forward-difference step in unit coordinates
+  double tolerance = 0.01;       // stop when no unit coordinate moves more than this
+  double lambda = 1e-2;          // initial damping, relative to diag(J^T J)
+};
+
+Status grid_search(const SearchSpace& space, const TrackParameters& start, const GridOptions& options,
+                   const BatchObjective& objective, SearchResult& result);
+
+Status optimise(const SearchSpace& space, const TrackParameters& start, const OptimiserOptions& options,
+                const BatchObjective& objective, SearchResult& result);
+
+}  // namespace railcm::calib

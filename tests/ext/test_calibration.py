@@ -1,0 +1,113 @@
+"""Calibration from SQL (issue 6) on test data with known truth: fixtures/calib/make-calib-db
+simulates "measured" passages for a fixture crossing from hidden true parameters (half the
+calibration's time step and element length, a mix of wheels, speeds within +-5 %, sensor
+noise), ingests and refreshes them; a 'calibrate' request through the queue (the optimiser)
+must recover the void count exactly (none at HO 21B), the ballast stiffness within 15 % and
+the EV-60E pad stiffness within 25 %, keep its whole trace, become the crossing's chosen calibration, and be what
+mbs_reference then simulates as the calibrated set. Heavy (about 100 simulations): skipped
+under the sanitizers, as the slow label would."""
+import json
+import os
+import shutil
+import sqlite3
+import subprocess
+import tempfile
+import unittest
+
+from railcm_test_util import EXT, SOURCE_DIR
+
+MAKE = os.path.join(SOURCE_DIR, "fixtures", "calib", "make-calib-db")
+SANITIZED = "asan" in os.environ.get("LD_PRELOAD", "")
+CROSSING = "HO 21B"
+
+
+def connect(path):
+    conn = sqlite3.connect(path, isolation_level=None, timeout=60)
+    conn.enable_load_extension(True)
+    conn.load_extension(EXT)
+    conn.enable_load_extension(False)
+    return conn
+
+
+@unittest.skipIf(SANITIZED, "slow: Release only")
+class CalibrationTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="railcm-calib-")
+        cls.db = os.path.join(cls.tmp, "calib.db")
+        subprocess.run([MAKE, cls.db, "--crossings", CROSSING, "--passages", "5", "--extension", EXT],
+                       check=True, capture_output=True, timeout=900)
+        cls.conn = connect(cls.db)
+        cls.truth = dict(cls.conn.execute("SELECT key, value FROM calib_truth WHERE crossing_id = ?", (CROSSING,)))
+        cls.conn.execute("INSERT INTO mbs_requests (kind, crossing_id, options) VALUES ('calibrate', ?, "
+                         "'{\"method\": \"optimiser\", \"passages\": 5}')", (CROSSING,))
+        cls.summary = json.loads(cls.conn.execute("SELECT mbs_process_requests()").fetchone()[0])
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.conn.close()
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def test_generated_passages_carry_their_truth(self):
+        rows = self.conn.execute("SELECT p.known_speed, m.speed, m.used_known, m.saturated, c.line_speed, m.t1 - m.t0 "
+                                 "FROM passages p JOIN passage_metrics m USING (passage_id) "
+                                 "JOIN crossings c USING (crossing_id)").fetchall()
+        self.assertEqual(len(rows), 5)
+        for known, speed, used, saturated, line, window in rows:
+            self.assertEqual((known, used), (speed, 1))
+            self.assertLessEqual(abs(speed / line - 1), 0.05)
+            self.assertAlmostEqual(window * speed, 10.0, places=9)  # 10 m of bogie travel
+        self.assertEqual(self.truth["voided_sleepers"], 0, "HO 21B has no voids in the paper's pattern")
+        for key, (lo, hi) in {"ballast_stiffness": (10e6, 40e6), "ballast_damping": (40e3, 160e3),
+                              "pad_stiffness": (30e6, 120e6), "pad_damping": (3e3, 15e3),
+                              "rail_bending_factor": (0.75, 1.0)}.items():
+            self.assertTrue(lo <= self.truth[key] <= hi, "%s = %g outside the search bounds" % (key, self.truth[key]))
+
+    def test_request_done_and_truth_recovered(self):
+        self.assertEqual(self.summary, {"processed": 1, "done": 1, "failed": 0})
+        status, done, total, result = self.conn.execute("SELECT status, done, total, result FROM mbs_requests").fetchone()
+        self.assertEqual(status, "done")
+        self.assertEqual(done, total)
+        result = json.loads(result)
+        cal = self.conn.execute("SELECT calibration_id, method, chosen, voided_sleepers, void_depth, ballast_stiffness, "
+                                "pad_stiffness, objective, nominal_objective, simulations, passages FROM calibrations"
+                                ).fetchall()
+        self.assertEqual(len(cal), 1)
+        cid, method, chosen, voids, depth, kb, kp, objective, nominal, simulations, passages = cal[0]
+        self.assertEqual((method, chosen, passages, result["chosen"]), ("optimiser", 1, 5, cid))
+        msg = "found voids %d, ballast %.2f MN/m/m, pad %.1f MN/m; truth %d, %.2f, %.1f" % (
+            voids, kb / 1e6, kp / 1e6, self.truth["voided_sleepers"], self.truth["ballast_stiffness"] / 1e6,
+            self.truth["pad_stiffness"] / 1e6)
+        print("[calibration] %s: %s; objective %.4f mm (nominal %.4f mm), %d simulations" % (
+            CROSSING, msg, objective * 1e3, nominal * 1e3, simulations))
+        self.assertEqual(voids, self.truth["voided_sleepers"], msg)
+        if self.truth["voided_sleepers"] > 0:
+            self.assertLessEqual(abs(depth - self.truth["void_depth"]), 0.2e-3, msg)
+        self.assertLessEqual(abs(kb / self.truth["ballast_stiffness"] - 1), 0.15, msg)
+        self.assertLessEqual(abs(kp / self.truth["pad_stiffness"] - 1), 0.25, msg)
+        self.assertLess(objective, nominal)
+        # The whole trace is kept: one row per simulation, the best of it is the result.
+        n, best = self.conn.execute("SELECT count(*), min(objective) FROM calibration_trace WHERE calibration_id = ?",
+                                    (cid,)).fetchone()
+        self.assertEqual(n, simulations)
+        self.assertEqual(best, objective)
+
+    def test_calibrated_reference_set(self):
+        out = json.loads(self.conn.execute("SELECT mbs_reference(?, '{\"wheel\": \"S1002\", \"time_step\": 1e-4, "
+                                           "\"element_length\": 0.3}')", (CROSSING,)).fetchone()[0])
+        self.assertEqual(out["computed"], 2)
+        rows = dict(self.conn.execute("SELECT parameter_set, params_json FROM mbs_runs WHERE crossing_id = ?",
+                                      (CROSSING,)).fetchall())
+        calibrated = json.loads(rows["calibrated"])
+        voids, kb = self.conn.execute("SELECT voided_sleepers, ballast_stiffness FROM calibrations WHERE chosen = 1"
+                                      ).fetchone()
+        self.assertEqual(calibrated.get("voided_sleepers", 0), voids)  # only what differs from the defaults
+        self.assertAlmostEqual(calibrated["ballast_stiffness"], kb, delta=1e-6 * kb)
+        # The comparison view now has both parameter sets beside the measured passages.
+        view = self.conn.execute("SELECT parameter_set, measured_passages FROM v_reference_comparison "
+                                 "WHERE crossing_id = ? ORDER BY 1", (CROSSING,)).fetchall()
+        self.assertEqual(view, [("calibrated", 5), ("nominal", 5)])
+
+
+if __name__ == "__main__":
+    unittest.main()
