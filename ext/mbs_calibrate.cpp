@@ -29,6 +29,7 @@ struct CalibrateOptions {
   long long passages = 6;            // measured passages nearest the dominant speed
   long long threads = 0;
   bool choose = true;                // the best result becomes the crossing's calibration
+  calib::OptimiserOptions optimiser;  // keep, screening_iterations, max_iterations
   std::vector<JsonMember> sim_overrides;  // resolution etc.
 };
 
@@ -51,6 +52,13 @@ CalibrateOptions parse_calibrate_options(const Call& call, std::string_view text
         call.fail("options_json: \"" + m.key + "\" must be a whole number" + (m.key == "passages" ? " >= 1" : " >= 0"));
       }
       (m.key == "passages" ? o.passages : o.threads) = static_cast<long long>(*number);
+    } else if (m.key == "keep" || m.key == "screening_iterations" || m.key == "max_iterations") {
+      if (!number || *number < (m.key == "keep" ? 1 : 0) || *number != std::floor(*number) || *number > 50) {
+        call.fail("options_json: \"" + m.key + "\" must be a whole number from " + (m.key == "keep" ? "1" : "0") + " to 50");
+      }
+      const int value = static_cast<int>(*number);
+      (m.key == "keep" ? o.optimiser.keep : m.key == "max_iterations" ? o.optimiser.max_iterations
+                                                                     : o.optimiser.screening_iterations) = value;
     } else if (m.key == "choose") {
       if (!boolean && !number) call.fail("options_json: \"choose\" must be true or false");
       o.choose = boolean ? *boolean : *number != 0;
@@ -165,11 +173,11 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
 
   const unsigned threads = worker_threads(o.threads, 64);
   const calib::GridOptions grid_options;
-  const calib::OptimiserOptions optimiser_options;
+  const calib::OptimiserOptions optimiser_options = o.optimiser;
   long long done = 0;
   long long total = 1;  // the nominal evaluation
   if (o.method != "optimiser") total += static_cast<long long>(estimated_grid_total(space, grid_options));
-  if (o.method != "grid") total += 16 + optimiser_options.keep * 7 * optimiser_options.max_iterations;
+  if (o.method != "grid") total += 5 + 35 * optimiser_options.screening_iterations + 7 * optimiser_options.keep * optimiser_options.max_iterations;
   bool stopped = false;
   auto progress = [&](long long more) {
     done += more;

@@ -151,18 +151,13 @@ Status optimise(const SearchSpace& space, const TrackParameters& start, const Op
   std::vector<double> z0;
   to_unit(start, space, z0);
   for (int voids = 0; voids <= space.max_voided_sleepers; ++voids) {
-    for (double depth : voids > 0 ? clamp_unique(o.seed_void_depth, space.void_depth) : std::vector<double>{start.void_depth}) {
-      TrackParameters seed = start;
-      seed.voided_sleepers = voids, seed.void_depth = depth;
-      Branch b;
-      b.voids = voids, b.lambda = o.lambda;
-      to_unit(seed, space, b.z);
-      branches.push_back(b);
-    }
+    Branch b;
+    b.voids = voids, b.z = z0, b.lambda = o.lambda;
+    branches.push_back(b);
   }
   auto params_of = [&](const Branch& b, const std::vector<double>& z) { return from_unit(z, b.voids, start, space); };
 
-  {  // The seeds.
+  {  // The start point of every void count.
     std::vector<TrackParameters> points;
     for (const Branch& b : branches) points.push_back(params_of(b, b.z));
     std::vector<Evaluation> values;
@@ -241,20 +236,20 @@ Status optimise(const SearchSpace& space, const TrackParameters& start, const Op
     return true;
   };
 
-  // The best seed of each void count, then the `keep` best counts.
+  // Screening: a few steps for every void count at once (their Jacobians in one batch).
+  for (int it = 0; it < o.screening_iterations; ++it) {
+    std::vector<Branch*> active;
+    for (Branch& b : branches) {
+      if (finite_eval(b.at) && !b.converged) active.push_back(&b);
+    }
+    if (active.empty()) break;
+    if (!step(active)) return Status::Ok();
+  }
   std::vector<Branch*> order;
   for (Branch& b : branches) {
-    if (!finite_eval(b.at)) continue;
-    bool better_of_count = true;
-    for (Branch& other : branches) {
-      if (&other != &b && other.voids == b.voids && finite_eval(other.at) &&
-          (other.at.objective < b.at.objective || (other.at.objective == b.at.objective && &other < &b))) {
-        better_of_count = false;
-      }
-    }
-    if (better_of_count) order.push_back(&b);
+    if (finite_eval(b.at)) order.push_back(&b);
   }
-  if (order.empty()) return Status::Error("every seed failed to simulate");
+  if (order.empty()) return Status::Error("every start point failed to simulate");
   std::sort(order.begin(), order.end(), [](const Branch* a, const Branch* b) { return a->at.objective < b->at.objective; });
   order.resize(std::min<size_t>(order.size(), static_cast<size_t>(std::max(1, o.keep))));
   for (int it = 0; it < o.max_iterations; ++it) {

@@ -1,9 +1,10 @@
 // The two searches of the calibration (the paper's section 6): the two-step brute-force grid
 // search (a coarse grid over the whole space, then a fine grid around its best point, with fine
 // steps of half the recovery tolerances), and an automated optimiser for the mixed-integer
-// problem: seeds over the void count and depth, then Levenberg-Marquardt on the displacement
-// residuals in the continuous parameters (forward-difference Jacobians) from the best seeds
-// of different void counts. Both record every evaluation.
+// problem: Levenberg-Marquardt on the displacement residuals in the continuous parameters
+// (forward-difference Jacobians), started for every void count 0..4 from the start point; after
+// a screening of a few steps the count(s) with the lowest objective are refined. Both record
+// every evaluation.
 #pragma once
 
 #include <functional>
@@ -61,11 +62,9 @@ struct GridOptions {
 };
 
 struct OptimiserOptions {
-  // Seeds: every void count at these depths (the other parameters at the start point); the
-  // `keep` best seeds of different void counts are refined by Levenberg-Marquardt.
-  std::vector<double> seed_void_depth{0.6e-3, 1.4e-3, 2.2e-3};
-  int keep = 2;
-  int max_iterations = 7;        // Levenberg-Marquardt steps for each kept seed
+  int screening_iterations = 2;  // Levenberg-Marquardt steps for every void count 0..4
+  int keep = 1;                  // void counts refined after the screening (lowest objectives)
+  int max_iterations = 6;        // further steps for each kept count
   double difference_step = 0.04; // forward-difference step in unit coordinates
   double tolerance = 0.01;       // stop when no unit coordinate moves more than this
   double lambda = 1e-2;          // initial damping, relative to diag(J^T J)
