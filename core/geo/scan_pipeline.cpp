@@ -6,7 +6,6 @@
 #include <limits>
 #include <numeric>
 #include <string>
-#include <unordered_map>
 
 #include <Eigen/Dense>
 
@@ -35,14 +34,22 @@ void remove_outliers(const PointCloud& in, double radius, int min_neighbours, Po
   std::vector<size_t> order(n);
   std::iota(order.begin(), order.end(), size_t(0));
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
-  std::unordered_map<std::uint64_t, std::pair<size_t, size_t>> cells;
-  cells.reserve(n / 2 + 1);
+  // Occupied cells as a sorted list (key, first, end) searched by bisection.
+  struct Cell {
+    std::uint64_t key;
+    size_t first, end;
+  };
+  std::vector<Cell> cells;
   for (size_t a = 0; a < n;) {
     size_t b = a;
     while (b < n && keys[order[b]] == keys[order[a]]) ++b;
-    cells.emplace(keys[order[a]], std::make_pair(a, b));
+    cells.push_back({keys[order[a]], a, b});
     a = b;
   }
+  auto find = [&cells](std::uint64_t k) -> const Cell* {
+    const auto it = std::lower_bound(cells.begin(), cells.end(), k, [](const Cell& c, std::uint64_t v) { return c.key < v; });
+    return it != cells.end() && it->key == k ? &*it : nullptr;
+  };
   const double r2 = radius * radius;
   out = PointCloud();
   for (size_t p = 0; p < n; ++p) {
@@ -51,9 +58,9 @@ void remove_outliers(const PointCloud& in, double radius, int min_neighbours, Po
     for (long long di = -1; di <= 1 && count < min_neighbours; ++di)
       for (long long dj = -1; dj <= 1 && count < min_neighbours; ++dj)
         for (long long dk = -1; dk <= 1 && count < min_neighbours; ++dk) {
-          const auto it = cells.find(key(ci + di, cj + dj, ck + dk));
-          if (it == cells.end()) continue;
-          for (size_t q = it->second.first; q < it->second.second; ++q) {
+          const Cell* c = find(key(ci + di, cj + dj, ck + dk));
+          if (!c) continue;
+          for (size_t q = c->first; q < c->end; ++q) {
             const size_t o = order[q];
             if (o == p) continue;
             const double dx = in.x[o] - in.x[p], dy = in.y[o] - in.y[p], dz = in.z[o] - in.z[p];
