@@ -70,9 +70,13 @@ Problem make_problem(bool pads, int voids) {
 
 void expect_recovered(const SearchResult& r, const TrackParameters& truth, bool pads, const char* method) {
   EXPECT_EQ(r.best.voided_sleepers, truth.voided_sleepers) << method;
-  if (truth.voided_sleepers > 0) EXPECT_NEAR(r.best.void_depth, truth.void_depth, 0.2e-3) << method;
+  if (truth.voided_sleepers > 0) {
+    EXPECT_NEAR(r.best.void_depth, truth.void_depth, 0.2e-3) << method;
+  }
   EXPECT_NEAR(r.best.ballast_stiffness / truth.ballast_stiffness, 1.0, 0.15) << method;
-  if (pads) EXPECT_NEAR(r.best.pad_stiffness / truth.pad_stiffness, 1.0, 0.25) << method;
+  if (pads) {
+    EXPECT_NEAR(r.best.pad_stiffness / truth.pad_stiffness, 1.0, 0.25) << method;
+  }
 }
 
 TEST(TrackSearch, GridAndOptimiserRecoverAKnownMinimum) {
@@ -96,7 +100,9 @@ TEST(TrackSearch, GridAndOptimiserRecoverAKnownMinimum) {
       std::printf("[search] pads %d voids %d: grid %d evaluations, objective %.3g; optimiser %d, objective %.3g\n",
                   pads, voids, grid.simulations, grid.objective, opt.simulations, opt.objective);
       EXPECT_LE(opt.objective, grid.objective * (1 + 1e-9));
-      if (voids > 0) EXPECT_LE(5 * opt.simulations, grid.simulations);
+      if (voids > 0) {
+        EXPECT_LE(5 * opt.simulations, grid.simulations);
+      }
     }
   }
 }
