@@ -12,8 +12,8 @@ foreach(dir ${module_dirs})
       if(TARGET railcm_synth)
         target_link_libraries(railcm_${module}_tests PRIVATE railcm_synth)
       endif()
-      gtest_discover_tests(railcm_${module}_tests DISCOVERY_TIMEOUT 120
-                           PROPERTIES LABELS "core\\;${module}")
+      # One label: a ';' list here is flattened into property/value pairs by gtest_discover_tests.
+      gtest_discover_tests(railcm_${module}_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${module})
     endif()
   endif()
 endforeach()
@@ -49,4 +49,7 @@ foreach(script ${py_tests})
   add_test(NAME py.${name} COMMAND ${RAILCM_PYTHON} -m unittest -v ${name}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ext)
   set_tests_properties(py.${name} PROPERTIES ENVIRONMENT "${sql_env}" LABELS "python" TIMEOUT 900)
+  if(name STREQUAL "test_demo")  # three full demo databases: minutes on a loaded machine
+    set_tests_properties(py.${name} PROPERTIES TIMEOUT 2400)
+  endif()
 endforeach()
