@@ -8,6 +8,8 @@
 // request row when working for one. SQLITE_DIRECTONLY.
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -126,6 +128,67 @@ void bind_parameters(sqlite3_stmt* s, int first, const calib::TrackParameters& t
 
 std::string num(double x) { return std::isfinite(x) ? fmt_num(x) : std::string("null"); }
 
+// The evaluation cache key of a parameter set: every field in round-trip form.
+std::string point_key(const calib::TrackParameters& t) {
+  char text[256];
+  std::snprintf(text, sizeof text, "%.17g %.17g %.17g %.17g %d %.17g %.17g", t.ballast_stiffness, t.ballast_damping,
+                t.pad_stiffness, t.pad_damping, t.voided_sleepers, t.void_depth, t.rail_bending_factor);
+  return text;
+}
+
+// Finished evaluations of one objective (calibration_evaluations): read before simulating a
+// batch, written in one transaction as each batch finishes.
+class EvaluationCache {
+ public:
+  EvaluationCache(const Call& call, sqlite3* db, std::string problem_hash)
+      : hash_(std::move(problem_hash)),
+        find_(call, db, "SELECT objective, residual, error FROM calibration_evaluations "
+                        "WHERE problem_hash = ?1 AND point = ?2"),
+        store_(call, db, "INSERT OR REPLACE INTO calibration_evaluations (problem_hash, point, objective, residual, "
+                         "error, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6)") {}
+
+  bool find(const calib::TrackParameters& t, calib::Evaluation& e) {
+    const std::string key = point_key(t);
+    find_.reset();
+    sqlite3_bind_text(find_.get(), 1, hash_.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(find_.get(), 2, key.c_str(), -1, SQLITE_TRANSIENT);
+    if (!find_.step()) return false;
+    sqlite3_stmt* s = find_.get();
+    e = calib::Evaluation();
+    if (sqlite3_column_type(s, 0) != SQLITE_NULL) e.objective = sqlite3_column_double(s, 0);
+    const int bytes = sqlite3_column_bytes(s, 1);
+    e.residual.resize(bytes / static_cast<int>(sizeof(double)));
+    if (bytes > 0) std::memcpy(e.residual.data(), sqlite3_column_blob(s, 1), e.residual.size() * sizeof(double));
+    if (sqlite3_column_type(s, 2) != SQLITE_NULL) e.error = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
+    find_.reset();
+    ++hits_;
+    return true;
+  }
+
+  // Within the caller's transaction.
+  void store(const calib::TrackParameters& t, const calib::Evaluation& e, double now) {
+    const std::string key = point_key(t);
+    store_.reset();
+    sqlite3_stmt* s = store_.get();
+    sqlite3_bind_text(s, 1, hash_.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(s, 2, key.c_str(), -1, SQLITE_TRANSIENT);
+    if (std::isfinite(e.objective)) sqlite3_bind_double(s, 3, e.objective);
+    if (e.residual.size() > 0) {
+      sqlite3_bind_blob(s, 4, e.residual.data(), static_cast<int>(e.residual.size() * sizeof(double)), SQLITE_TRANSIENT);
+    }
+    if (!e.error.empty()) sqlite3_bind_text(s, 5, e.error.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_double(s, 6, now);
+    store_.step();
+  }
+
+  long long hits() const { return hits_; }
+
+ private:
+  std::string hash_;
+  Statement find_, store_;
+  long long hits_ = 0;
+};
+
 }  // namespace
 
 std::string run_calibration(const Call& call, sqlite3* db, const std::string& crossing_id, std::string_view options_text,
@@ -187,14 +250,38 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
       txn.commit();
     }
   };
+  // Finished evaluations are kept as each batch ends, so that a rerun after a kill or an
+  // interrupt replays the deterministic search from them and simulates only what is missing.
+  const std::string code_version = reference_code_version();
+  EvaluationCache cache(call, db, calib::fnv1a_hex(calib::run_input_hash(base, excitation, "calibration " + passage_ids) +
+                                                   " " + code_version));
   const calib::BatchObjective objective = [&](const std::vector<calib::TrackParameters>& points,
                                               std::vector<calib::Evaluation>& values) {
     if (interrupted(db)) {
       stopped = true;
       return false;
     }
-    calib::evaluate_batch(problem, points, threads, values);
-    progress(static_cast<long long>(points.size()));
+    values.assign(points.size(), calib::Evaluation());
+    std::vector<calib::TrackParameters> missing;
+    std::vector<size_t> where;
+    for (size_t k = 0; k < points.size(); ++k) {
+      if (!cache.find(points[k], values[k])) missing.push_back(points[k]), where.push_back(k);
+    }
+    if (!missing.empty()) {
+      std::vector<calib::Evaluation> fresh;
+      calib::evaluate_batch(problem, missing, threads, fresh);
+      Transaction txn(call, db);
+      const double now = unix_now();
+      for (size_t j = 0; j < missing.size(); ++j) {
+        cache.store(missing[j], fresh[j], now);
+        values[where[j]] = std::move(fresh[j]);
+      }
+      done += static_cast<long long>(points.size());
+      if (request_id > 0) report_progress(call, db, request_id, done, std::max(done, total));
+      txn.commit();
+    } else {
+      progress(static_cast<long long>(points.size()));
+    }
     return true;
   };
 
@@ -207,7 +294,7 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
   std::vector<calib::Evaluation> nominal_eval;
   if (!objective({nominal}, nominal_eval)) call.fail("interrupted before the calibration started");
   const double nominal_objective = nominal_eval[0].objective;
-  if (o.method == "evaluate") {  // the objective at the given parameters only; nothing stored
+  if (o.method == "evaluate") {  // the objective at the given parameters only; no calibration stored
     if (!nominal_eval[0].error.empty()) call.fail(nominal_eval[0].error);
     return "{\"crossing_id\":\"" + crossing_id + "\",\"passages\":" + std::to_string(passages.size()) +
            ",\"objective\":" + num(nominal_objective) + ",\"measured_spread\":" +
@@ -230,7 +317,8 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
                                           : calib::optimise(space, start, optimiser_options, objective, out.result);
     call.check(s);
     if (stopped || out.result.stopped) {
-      call.fail("interrupted after " + std::to_string(done) + " simulations; nothing of this calibration is stored");
+      call.fail("interrupted after " + std::to_string(done) + " simulations; the finished ones are kept in "
+                "calibration_evaluations and a rerun resumes from them");
     }
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     outcomes.push_back(std::move(out));
@@ -241,7 +329,7 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
   for (size_t k = 1; k < outcomes.size(); ++k) {
     if (outcomes[k].result.objective < outcomes[best].result.objective) best = k;
   }
-  const std::string code = reference_code_version();
+  const std::string& code = code_version;
   Transaction txn(call, db);
   if (o.choose) {
     Statement clear(call, db, "UPDATE calibrations SET chosen = 0 WHERE crossing_id = ?1 AND chosen = 1");
@@ -301,7 +389,7 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
   std::string json = "{\"crossing_id\":\"" + crossing_id + "\",\"excitation\":\"" + excitation_kind +
                      "\",\"passages\":" + std::to_string(passages.size()) + ",\"nominal_objective\":" +
                      num(nominal_objective) + ",\"measured_spread\":" + num(std::sqrt(problem.measured_spread)) +
-                     ",\"chosen\":" + (o.choose ? std::to_string(outcomes[best].id) : std::string("null")) +
+                     ",\"resumed_evaluations\":" + std::to_string(cache.hits()) + ",\"chosen\":" + (o.choose ? std::to_string(outcomes[best].id) : std::string("null")) +
                      ",\"calibrations\":[";
   for (size_t k = 0; k < outcomes.size(); ++k) {
     const Outcome& out = outcomes[k];

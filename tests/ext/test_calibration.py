@@ -4,19 +4,24 @@ calibration's time step and element length, a mix of wheels, speeds within +-5 %
 noise), ingests and refreshes them; a 'calibrate' request through the queue (the optimiser)
 must recover the void count exactly (none at HO 21B), the ballast stiffness within 15 % and
 the EV-60E pad stiffness within 25 %, keep its whole trace, become the crossing's chosen calibration, and be what
-mbs_reference then simulates as the calibrated set. Heavy (about 100 simulations): skipped
+mbs_reference then simulates as the calibrated set. A worker SIGKILLed in the middle of the same
+calibration resumes from its finished evaluations and ends with exactly the uninterrupted result. Heavy (about 100 simulations): skipped
 under the sanitizers, as the slow label would."""
 import json
 import os
 import shutil
+import signal
 import sqlite3
 import subprocess
 import tempfile
+import time
 import unittest
 
 from railcm_test_util import EXT, SOURCE_DIR
 
 MAKE = os.path.join(SOURCE_DIR, "fixtures", "calib", "make-calib-db")
+WORKER = os.path.join(SOURCE_DIR, "scripts", "railcm-worker")
+REQUEST = "'{\"method\": \"optimiser\", \"passages\": 5}'"
 SANITIZED = "asan" in os.environ.get("LD_PRELOAD", "")
 CROSSING = "HO 21B"
 
@@ -37,10 +42,12 @@ class CalibrationTest(unittest.TestCase):
         cls.db = os.path.join(cls.tmp, "calib.db")
         subprocess.run([MAKE, cls.db, "--crossings", CROSSING, "--passages", "5", "--extension", EXT],
                        check=True, capture_output=True, timeout=900)
+        cls.kill_db = os.path.join(cls.tmp, "kill.db")
+        shutil.copyfile(cls.db, cls.kill_db)  # the same passages, no calibration yet
         cls.conn = connect(cls.db)
         cls.truth = dict(cls.conn.execute("SELECT key, value FROM calib_truth WHERE crossing_id = ?", (CROSSING,)))
-        cls.conn.execute("INSERT INTO mbs_requests (kind, crossing_id, options) VALUES ('calibrate', ?, "
-                         "'{\"method\": \"optimiser\", \"passages\": 5}')", (CROSSING,))
+        cls.conn.execute("INSERT INTO mbs_requests (kind, crossing_id, options) VALUES ('calibrate', ?, %s)" % REQUEST,
+                         (CROSSING,))
         cls.summary = json.loads(cls.conn.execute("SELECT mbs_process_requests()").fetchone()[0])
 
     @classmethod
@@ -91,6 +98,37 @@ class CalibrationTest(unittest.TestCase):
                                     (cid,)).fetchone()
         self.assertEqual(n, simulations)
         self.assertEqual(best, objective)
+
+    def test_killed_calibration_resumes_from_finished_evaluations(self):
+        conn = connect(self.kill_db)
+        conn.execute("INSERT INTO mbs_requests (kind, crossing_id, options) VALUES ('calibrate', ?, %s)" % REQUEST,
+                     (CROSSING,))
+        conn.close()
+        env = dict(os.environ, RAILCM_EXT=EXT)
+        proc = subprocess.Popen(["/usr/bin/python3", WORKER, self.kill_db, "--once"], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        reader = sqlite3.connect(self.kill_db, timeout=30)
+        while reader.execute("SELECT count(*) FROM calibration_evaluations").fetchone()[0] < 20:
+            self.assertIsNone(proc.poll(), "the worker finished before it could be killed")
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGKILL)
+        proc.communicate()
+        kept = reader.execute("SELECT count(*) FROM calibration_evaluations").fetchone()[0]
+        self.assertEqual(reader.execute("SELECT count(*) FROM calibrations").fetchone()[0], 0)
+        proc = subprocess.Popen(["/usr/bin/python3", WORKER, self.kill_db, "--once"], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        out, err = proc.communicate(timeout=900)
+        self.assertEqual(proc.returncode, 0, err)
+        status, attempts, result = reader.execute("SELECT status, attempts, result FROM mbs_requests").fetchone()
+        self.assertEqual((status, attempts), ("done", 2))
+        self.assertGreaterEqual(json.loads(result)["resumed_evaluations"], kept)
+        # Exactly the uninterrupted calibration: the search replayed the same evaluations.
+        columns = ("voided_sleepers, void_depth, ballast_stiffness, ballast_damping, pad_stiffness, pad_damping, "
+                   "rail_bending_factor, objective, simulations")
+        resumed = reader.execute("SELECT %s FROM calibrations WHERE chosen = 1" % columns).fetchone()
+        reader.close()
+        uninterrupted = self.conn.execute("SELECT %s FROM calibrations WHERE chosen = 1" % columns).fetchone()
+        self.assertEqual(resumed, uninterrupted)
 
     def test_calibrated_reference_set(self):
         out = json.loads(self.conn.execute("SELECT mbs_reference(?, '{\"wheel\": \"S1002\", \"time_step\": 1e-4, "
