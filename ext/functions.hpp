@@ -17,10 +17,9 @@ const std::vector<ScalarFunction>& migrate_functions();
 const std::vector<ScalarFunction>& refresh_functions();
 const std::vector<ScalarFunction>& mbs_scalar_functions();
 const std::vector<TableFunction>& mbs_table_functions();
-struct DbTableFunction;  // ext/geo_store.hpp: table-valued functions that read the database
-const std::vector<DbTableFunction>& mbs_db_table_functions();
+const std::vector<TableFunction>& mbs_db_table_functions();  // they read the database
 const std::vector<ScalarFunction>& geo_scalar_functions();
-const std::vector<DbTableFunction>& geo_table_functions();
+const std::vector<TableFunction>& geo_table_functions();
 const std::vector<ScalarFunction>& reference_functions();
 const std::vector<ScalarFunction>& request_functions();
 const std::vector<ScalarFunction>& calibrate_functions();

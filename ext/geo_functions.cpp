@@ -200,7 +200,8 @@ CrossingKinematics kinematics_of(const Call& call) {
 void geo_transition(Call& call) { call.result_double(kinematics_of(call).transition); }
 void geo_dip_angle(Call& call) { call.result_double(kinematics_of(call).dip_angle); }
 
-void geo_trajectory_rows(sqlite3* db, Call& call, TableResult& out) {
+void geo_trajectory_rows(Call& call, TableResult& out) {
+  sqlite3* db = call.db();
   const std::string crossing_id(call.text(0, "crossing_id"));
   const std::string wheel_id(call.text(1, "wheel_id"));
   const std::string direction = direction_arg(call, 2);
@@ -268,8 +269,8 @@ const std::vector<ScalarFunction>& geo_scalar_functions() {
   return table;
 }
 
-const std::vector<DbTableFunction>& geo_table_functions() {
-  static const std::vector<DbTableFunction> table = {
+const std::vector<TableFunction>& geo_table_functions() {
+  static const std::vector<TableFunction> table = {
       {"geo_trajectory", "x REAL, z REAL, rail TEXT", {"crossing_id", "wheel_id", "direction"}, 2, geo_trajectory_rows,
        kCostly},
   };

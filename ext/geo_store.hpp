@@ -35,7 +35,6 @@
 #include "core/sim/wheel_trajectory.hpp"
 #include "core/status.hpp"
 #include "ext/sql_function.hpp"
-#include "ext/table_function.hpp"
 
 namespace railcm::ext {
 
@@ -92,18 +91,5 @@ Status crossing_kinematics(sqlite3* db, const std::string& crossing_id, const st
 Status crossing_excitation(sqlite3* db, const std::string& crossing_id, const std::string& wheel_id,
                            const std::string& direction, const sim::SimParams& params, sim::SimExcitation& out,
                            double* dip_angle, double* transition);
-
-// Table-valued functions that read the database (geo_trajectory, mbs_simulate with stored
-// geometry): the same eponymous virtual tables as ext/table_function.hpp, whose `produce` also
-// receives the connection (a table function has no sqlite3_context to ask for it).
-struct DbTableFunction {
-  const char* name;
-  const char* columns;
-  std::vector<const char*> arguments;
-  int min_args;
-  void (*produce)(sqlite3* db, Call& call, TableResult& out);
-  int flags;
-};
-int register_db_table_function(sqlite3* db, const DbTableFunction* function);
 
 }  // namespace railcm::ext

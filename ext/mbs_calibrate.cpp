@@ -91,7 +91,8 @@ std::vector<calib::MeasuredPassage> nearest_passages(const Call& call, sqlite3* 
     p.fs = sqlite3_column_double(s, 2);
     p.speed = sqlite3_column_double(s, 3);
     p.t_center = 0.5 * (sqlite3_column_double(s, 4) + sqlite3_column_double(s, 5));
-    ids += (ids.empty() ? "" : ",") + std::to_string(sqlite3_column_int64(s, 0));
+    if (!ids.empty()) ids += ',';
+    ids += std::to_string(sqlite3_column_int64(s, 0));
     out.push_back(std::move(p));
   }
   if (out.empty()) {

@@ -91,7 +91,8 @@ void run(sqlite3* db, const Call& call, RunInput& in, sim::SimResult& result, do
   call.check(sim::simulate(in.params, excitation, result));
 }
 
-void mbs_simulate_rows(sqlite3* db, Call& call, TableResult& out) {
+void mbs_simulate_rows(Call& call, TableResult& out) {
+  sqlite3* db = call.db();
   RunInput in = params_arg(call, 0);
   sim::SimResult result;
   double dip_angle, transition;
@@ -160,8 +161,8 @@ const std::vector<TableFunction>& mbs_table_functions() {
 }
 
 // mbs_simulate reads the database when the params name a stored crossing and wheel.
-const std::vector<DbTableFunction>& mbs_db_table_functions() {
-  static const std::vector<DbTableFunction> table = {
+const std::vector<TableFunction>& mbs_db_table_functions() {
+  static const std::vector<TableFunction> table = {
       {"mbs_simulate", "t REAL, x REAL, q1 REAL, q2 REAL, u REAL, v REAL, a REAL", {"params_json"}, 1,
        mbs_simulate_rows, kCostly},
   };

@@ -59,13 +59,9 @@ int register_all(sqlite3* db) {
   for (const auto* table : {&reference_functions(), &request_functions(), &calibrate_functions()}) {
     if (const int rc = register_scalars(db, *table); rc != SQLITE_OK) return rc;
   }
-  for (const auto* table : {&ts_table_functions(), &cm_table_functions(), &mbs_table_functions()}) {
+  for (const auto* table : {&ts_table_functions(), &cm_table_functions(), &mbs_table_functions(),
+                            &mbs_db_table_functions(), &geo_table_functions()}) {
     if (const int rc = register_tables(db, *table); rc != SQLITE_OK) return rc;
-  }
-  for (const auto* table : {&mbs_db_table_functions(), &geo_table_functions()}) {
-    for (const auto& f : *table) {
-      if (const int rc = register_db_table_function(db, &f); rc != SQLITE_OK) return rc;
-    }
   }
   return register_aggregates(db, stats_aggregate_functions());
 }

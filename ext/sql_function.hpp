@@ -30,14 +30,17 @@ struct SqlError : std::runtime_error {
 
 class Call {
  public:
-  // ctx is null for table-valued functions, which report errors through their cursor.
-  Call(const char* function, sqlite3_context* ctx, int argc, sqlite3_value** argv)
-      : function_(function), ctx_(ctx), argc_(argc), argv_(argv) {}
+  // ctx is null for table-valued functions, which report errors through their cursor and
+  // pass their connection instead.
+  Call(const char* function, sqlite3_context* ctx, int argc, sqlite3_value** argv, sqlite3* db = nullptr)
+      : function_(function), ctx_(ctx), argc_(argc), argv_(argv), db_(db) {}
 
   const char* function() const { return function_; }
   int argc() const { return argc_; }
   bool has(int i) const { return i < argc_; }
   sqlite3_context* context() const { return ctx_; }
+  // The connection the function runs on (for functions that read the database).
+  sqlite3* db() const { return ctx_ ? sqlite3_context_db_handle(ctx_) : db_; }
   sqlite3_value* value(int i) const { return argv_[i]; }
 
   // Decoders; `name` is the argument's name in docs/functions.md. Indices are 0-based here,
@@ -64,6 +67,7 @@ class Call {
   sqlite3_context* ctx_;
   int argc_;
   sqlite3_value** argv_;
+  sqlite3* db_;
 };
 
 using Body = void (*)(Call&);

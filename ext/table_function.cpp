@@ -14,6 +14,7 @@ int count_columns(const char* columns) {
 struct Table {
   sqlite3_vtab base;  // must come first: SQLite sees a sqlite3_vtab*
   const TableFunction* function;
+  sqlite3* db;  // for produce bodies that read the database
   int n_columns;
 };
 
@@ -42,6 +43,7 @@ int x_connect(sqlite3* db, void* aux, int, const char* const*, sqlite3_vtab** ou
   if (!table) return SQLITE_NOMEM;
   std::memset(table, 0, sizeof(Table));
   table->function = function;
+  table->db = db;
   table->n_columns = count_columns(function->columns);
   *out = &table->base;
   (void)error;
@@ -113,7 +115,7 @@ int x_filter(sqlite3_vtab_cursor* base, int, const char*, int argc, sqlite3_valu
       return SQLITE_OK;
     }
   }
-  Call call(table->function->name, nullptr, argc, argv);
+  Call call(table->function->name, nullptr, argc, argv, table->db);
   std::string error;
   try {
     table->function->produce(call, *result);

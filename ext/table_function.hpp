@@ -2,7 +2,8 @@
 //   SELECT i, t, value FROM ts_each(signal, 2000);
 // A TableFunction names its output columns and its arguments (hidden columns). Its `produce`
 // body decodes the arguments through Call (so errors read like those of scalar functions) and
-// fills a TableResult with every row; rows are computed once per xFilter, then served.
+// fills a TableResult with every row; rows are computed once per xFilter, then served. A body
+// that reads the database gets the connection from call.db().
 #pragma once
 
 #include <string>
