@@ -95,7 +95,11 @@ Status indicators(ConstVecRef accel, double fs, double speed, double lambda_long
   // the whole signal's to rounding, at a fraction of the cost on a long record.
   const double f_integration = 0.5 * speed / lambda_long;
   const double tau = 1.0 / (2.0 * std::numbers::pi * f_integration * std::sin(std::numbers::pi / (2.0 * kIndicatorOrder)));
-  const auto margin = static_cast<Eigen::Index>(std::ceil(kMarginTimeConstants * tau * fs));
+  // Clamped as a double first: at absurd speeds the margin exceeds any index.
+  const double margin_samples = std::ceil(kMarginTimeConstants * tau * fs);
+  const Eigen::Index margin = margin_samples < static_cast<double>(accel.size())
+                                  ? static_cast<Eigen::Index>(margin_samples)
+                                  : accel.size();
   const Eigen::Index s0 = std::max<Eigen::Index>(0, i0 - margin);
   const Eigen::Index s1 = std::min<Eigen::Index>(accel.size(), i1 + margin);
   Vec band, integrated;
