@@ -9,6 +9,8 @@
 // the row count and the ratio to the 50 ms target, then the query plans. Asserts nothing.
 #include <sqlite3.h>
 
+#include "bench/bench_support.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -19,30 +21,10 @@
 
 namespace {
 
-[[noreturn]] void die(const std::string& message) {
-  std::fprintf(stderr, "bench_dashboard: %s\n", message.c_str());
-  std::exit(1);
-}
-
-void exec(sqlite3* db, const std::string& sql) {
-  char* error = nullptr;
-  if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error) != SQLITE_OK) {
-    const std::string message = error ? error : "unknown error";
-    sqlite3_free(error);
-    die("SQL failed: " + message + "\n  in: " + sql.substr(0, 400));
-  }
-}
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-std::string load_average() {
-  std::ifstream f("/proc/loadavg");
-  std::string a, b, c;
-  f >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
+using railcm::bench::die;
+using railcm::bench::exec;
+using railcm::bench::load_average;
+using railcm::bench::seconds_since;
 
 // Runs sql to the end; returns the row count.
 long long run(sqlite3* db, const std::string& sql) {

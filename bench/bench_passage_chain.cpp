@@ -49,6 +49,7 @@
 #include "core/signal/fft.hpp"
 #include "core/signal/integrate.hpp"
 #include "core/signal/zero_phase.hpp"
+#include "bench/bench_support.hpp"
 #include "fixtures/synth/passage_synth.hpp"
 #include "fixtures/synth/train_layout.hpp"
 
@@ -87,19 +88,9 @@ constexpr const char* kMetricsSql =
     "SELECT passage_id, cm_metrics(accel, fs, range_g) FROM passages WHERE passage_id % ?1 = ?2 "
     "ORDER BY passage_id";
 
-[[noreturn]] void die(const std::string& why) {
-  std::fprintf(stderr, "bench_passage_chain: %s\n", why.c_str());
-  std::exit(1);
-}
-
-void exec(sqlite3* db, const char* sql) {
-  char* error = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
-    const std::string message = error ? error : "unknown error";
-    sqlite3_free(error);
-    die(std::string("SQL failed: ") + message + "\n  in: " + sql);
-  }
-}
+using railcm::bench::die;
+using railcm::bench::exec;
+using railcm::bench::seconds_since;
 
 sqlite3* open_db(const std::string& path, bool writable, const std::string& extension) {
   sqlite3* db = nullptr;
@@ -117,10 +108,6 @@ sqlite3* open_db(const std::string& path, bool writable, const std::string& exte
     }
   }
   return db;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -159,14 +146,7 @@ int make_db(const std::string& path, int passages, uint64_t seed) {
     spec.range_g = kRangeG;
     spec.fs = kFs;
     spec.seed = seed * 1000003ULL + static_cast<uint64_t>(id);
-    // First to last axle at spec.speed, then leads that make exactly 8 s (16000 samples).
-    railcm::synth::TrainLayout layout;
-    if (auto s = railcm::synth::make_train_layout("X2", spec.n_coaches, spec.power_car_leading, layout); !s.ok()) {
-      die(s.message());
-    }
-    const double span = (layout.axles.back().offset - layout.axles.front().offset) / spec.speed;
-    spec.lead_in = 1.8 + 0.6 * unit(rng);
-    spec.lead_out = (kRecordSeconds - 0.5 / kFs) - spec.lead_in - span;
+    railcm::bench::fit_record(spec, kRecordSeconds, 1.8 + 0.6 * unit(rng));  // exactly 8 s
     railcm::synth::Passage passage;
     if (auto s = railcm::synth::synthesize(spec, passage); !s.ok()) die("passage " + std::to_string(id) + ": " + s.message());
     if (passage.accel.size() != static_cast<size_t>(kRecordSeconds * kFs)) {

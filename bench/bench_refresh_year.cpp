@@ -12,6 +12,8 @@
 // 20 s target, with the load average. Asserts nothing.
 #include <sqlite3.h>
 
+#include "bench/bench_support.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -33,30 +35,10 @@ constexpr double kRecordSeconds = 8;
 constexpr double kLineSpeed = 44.4444;  // 160 km/h
 constexpr double kEpoch = 1767225600;   // 2026-01-01T00:00:00Z
 
-[[noreturn]] void die(const std::string& message) {
-  std::fprintf(stderr, "bench_refresh_year: %s\n", message.c_str());
-  std::exit(1);
-}
-
-void exec(sqlite3* db, const std::string& sql) {
-  char* error = nullptr;
-  if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error) != SQLITE_OK) {
-    const std::string message = error ? error : "unknown error";
-    sqlite3_free(error);
-    die("SQL failed: " + message + "\n  in: " + sql.substr(0, 300));
-  }
-}
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-std::string load_average() {
-  std::ifstream f("/proc/loadavg");
-  std::string a, b, c;
-  f >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
+using railcm::bench::die;
+using railcm::bench::exec;
+using railcm::bench::load_average;
+using railcm::bench::seconds_since;
 
 // One 8 s recording of a 7-car X2 around the line speed (speed N(1, 0.03), drift +-1 %, power
 // car leading or trailing, degradation 0.15-0.35, the fixtures' noise and drift, +-100 g).
@@ -79,13 +61,7 @@ std::vector<float> synthesize_one(uint64_t seed) {
   spec.range_g = 100;
   spec.fs = kFs;
   spec.seed = seed;
-  railcm::synth::TrainLayout layout;
-  if (auto s = railcm::synth::make_train_layout("X2", spec.n_coaches, spec.power_car_leading, layout); !s.ok()) {
-    die(s.message());
-  }
-  const double span = (layout.axles.back().offset - layout.axles.front().offset) / spec.speed;
-  spec.lead_in = 1.8 + 0.6 * unit(rng);
-  spec.lead_out = (kRecordSeconds - 0.5 / kFs) - spec.lead_in - span;
+  railcm::bench::fit_record(spec, kRecordSeconds, 1.8 + 0.6 * unit(rng));
   railcm::synth::Passage passage;
   if (auto s = railcm::synth::synthesize(spec, passage); !s.ok()) die("synthesize: " + s.message());
   if (passage.accel.size() != static_cast<size_t>(kRecordSeconds * kFs)) die("a recording is not 16000 samples");
