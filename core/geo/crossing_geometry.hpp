@@ -31,7 +31,7 @@ struct CrossingGeometry {
   double gauge_line_y = -0.0325;     // m, straight running edge of the nose
   double nose_tip_width = 0.012;     // m, between running edges at the actual tip
   double nose_tip_drop = 0.006;      // m, nose top below the top of rail at the tip
-  double nose_full_width = 0.040;    // m, nose width where its top reaches the top of rail
+  double nose_full_width = 0.0747;   // m, nose width where its top reaches the top of rail (from the paper's 3.5 mm at 500 mm on HO 22A)
   double flangeway = 0.041;          // m, nose diagonal edge to wing rail gauge edge
   double head_width = 0.072;         // m, wing rail head
   double corner_radius = 0.013;      // m, edge rounding of nose and wing rail

@@ -134,9 +134,11 @@ class Geo(unittest.TestCase):
             self.assertGreaterEqual(a["inside"], k)
 
     def test_height_difference_closed_form(self):
-        # Nominal crossing at x = 0.3 m: nose top -6 mm * (1 - 0.3 / 0.518), 7.5 mm from the nose's
-        # running edge (y = -32.5 mm) on its 13 mm corner; the wing rail's top at ToR there.
-        top = -6.0 * (1 - 0.3 / 0.518)
+        # Nominal crossing at x = 0.3 m: nose top -6 mm * (1 - 0.3 / X), X = 18.5 * (74.7 - 12) mm
+        # where the nose reaches the top of rail (fixtures/geometry/nominal_crossing.md), 7.5 mm
+        # from the nose's running edge (y = -32.5 mm) on its 13 mm corner; the wing rail's top at
+        # ToR there (y = +55 mm is 18.3 mm from its gauge edge).
+        top = -6.0 * (1 - 0.3 / (18.5 * (0.0747 - 0.012)))
         nose = top - (13 - math.sqrt(13 ** 2 - (13 - 7.5) ** 2))
         self.assertAlmostEqual(self.one("SELECT geo_height_difference('DESIGN', 0.3)"), -nose / 1000, delta=2e-7)
         with self.assertRaises(sqlite3.OperationalError) as e:

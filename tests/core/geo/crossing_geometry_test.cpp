@@ -14,9 +14,9 @@ TEST(CrossingGeometry, NominalNumbersShapeTheSurface) {
   // Nose 12 mm wide at the tip, widening 1:18.5.
   EXPECT_NEAR(nose_width(g, 0.0), 0.012, 1e-15);
   EXPECT_NEAR(nose_width(g, 0.37), 0.012 + 0.02, 1e-12);
-  // Nose top 6 mm below the top of rail at the tip, at the top of rail from width 40 mm on:
+  // Nose top 6 mm below the top of rail at the tip, at the top of rail from width 74.7 mm on:
   // its centre line, far enough from both rounded edges, shows the top directly.
-  const double x_full = (0.040 - 0.012) * 18.5;
+  const double x_full = (0.0747 - 0.012) * 18.5;
   EXPECT_NEAR(g.nose_full_height_x(), x_full, 1e-12);
   EXPECT_NEAR(crossing_height(g, x_full + 0.1, -0.0325 + 0.5 * nose_width(g, x_full + 0.1), part), 0.0, 1e-12);
   EXPECT_EQ(part, RailPart::kNose);

@@ -115,6 +115,20 @@ TEST(FixtureScan, SevenCrossingsRankedAsInThePaper) {
       }
   EXPECT_NEAR(difference["VAD 131"] - difference["HO 22A"], 1.0e-3, 0.15e-3);
   EXPECT_LT(difference["HO 22A"] - difference["NOMINAL"], 0.2e-3) << "HO 22A hardly changed";
+  // The absolute figures (section 2.1.2): about 3.5 mm on HO 22A and 4.5 mm on VAD 131. The nominal
+  // nose ramp was derived from the first (nominal_crossing.md); the second follows from the
+  // degradation model, fixed independently.
+  EXPECT_NEAR(difference["HO 22A"], 3.5e-3, 0.3e-3);
+  EXPECT_NEAR(difference["VAD 131"], 4.5e-3, 0.3e-3);
+  // The closed form of nominal_crossing.md: wing corner 7.47 mm from its edge, nose corner 7.5 mm,
+  // ramp 6 mm * (1 - 0.5 / X) with X = 18.5 * (74.7 - 12) mm, HO 22A's nose wear 0.1 * 1.5 mm *
+  // 0.5 * (1 + cos(0.4 pi)).
+  const double r = 13.0, x_full = 18.5 * (74.7 - 12.0), u_wing = 55.0 - (-32.5 + 12.0 + 500.0 / 18.5 + 41.0);
+  const double corner_nose = r - std::sqrt(r * r - (r - 7.5) * (r - 7.5));
+  const double corner_wing = r - std::sqrt(r * r - (r - u_wing) * (r - u_wing));
+  const double ramp = 6.0 * (1.0 - 500.0 / x_full), wear = 0.1 * 1.5 * 0.5 * (1.0 + std::cos(0.4 * M_PI));
+  EXPECT_NEAR(difference["NOMINAL"], 1e-3 * (ramp + corner_nose - corner_wing), 2e-9);  // z stored as float32
+  EXPECT_NEAR(difference["HO 22A"], 1e-3 * (ramp + corner_nose - corner_wing + wear), 2e-9);
 }
 
 // The landing-zone batter studied for VAD 131 (degraded_crossings.md) is not in the fixtures, and

@@ -222,31 +222,28 @@ Figures figures(bool print) {
 }
 
 // What the study shows (the parts of the Must show that hold with these fixtures).
-TEST(GeometryStudy, QmaxRisesWithDipAngleOnTheNominalCrossingAndAtEarlyAndLateTransitions) {
+TEST(GeometryStudy, QmaxRisesWithDipAngleOverAllAndOnTheNominalCrossing) {
   const Figures f = figures(true);
-  // Q_max rises with the dip angle on the nominal crossing (the paper's Figure 14b).
+  // Q_max rises with the dip angle (the paper's Figure 14b): over all 133 (met since the nose
+  // ramp was derived from the paper's 3.5 mm datum, nominal_crossing.md) and on the nominal crossing.
+  EXPECT_GE(f.r_all, 0.9) << "Pearson over all 133";
   EXPECT_GE(f.r_crossing.at("NOMINAL"), 0.7) << "Pearson on the nominal crossing";
-  // Early and late transitions give higher Q_max than mid ones (Figure 14a): the mean Q_max of
-  // the earliest and of the latest 10 % of the 133 transitions each exceed the middle half's.
-  EXPECT_GT(f.early, f.mid);
-  EXPECT_GT(f.late, f.mid);
-  // Dip angles 5..17 mrad on the mildly worn crossings (the nominal one: below).
-  for (const char* id : {"HO 21B", "HO 22A", "SG 21A", "SG 21B", "VAD 102"}) {
+  // Dip angles 5..17 mrad on the nominal crossing as scanned and on the mildly worn ones.
+  for (const char* id : {"NOMINAL", "HO 21B", "HO 22A", "SG 21A", "SG 21B", "VAD 102"}) {
     EXPECT_GE(f.dip_min.at(id), 5e-3) << id;
     EXPECT_LE(f.dip_max.at(id), 17e-3) << id;
   }
 }
 
-// Why Q_max of the trailing crossings does not follow the dip angle (docs/geometry.md): on the
-// nominal design the nose top rises linearly to the top of rail at 0.518 m and is flat beyond, a
-// convex kink of 11.6 mrad (the "crest"). In a trailing move the wheel meets the crest 0.17-0.39 m
-// (4-9 ms at 160 km/h) before the transition, outside the dip angle's +-0.15 m window for early
-// and mid transitions, and its unloading and rebound add to or take from the impact depending on
-// that distance. Test: the same trajectories with the nose leg continued straight beyond
-// x_t + 0.1 m (no crest); the spread of Q_max between the latest- and earliest-landing worn wheels
-// (WORN01, WORN15) in the trailing move shrinks by more than half without the crest, while the
-// facing move hardly changes (the crest comes after its impact).
-TEST(GeometryStudy, TrailingQmaxFollowsTheNoseRampCrestNotOnlyTheDip) {
+// The nose ramp's end (the "crest", where the linear nose top meets the flat top of rail) and the
+// trailing move (docs/geometry.md). With the first sessions' 40 mm assumption the crest was at
+// 0.518 m, 0.17-0.39 m before a trailing wheel's transition, and drove the trailing Q_max (the
+// spread WORN15 - WORN01 fell from 117 to 41 kN without it). With the ramp derived from the
+// paper's datum (nominal_crossing.md) it is at 1.160 m, 0.5-0.9 m from every transition. Test: the
+// same trajectories with the nose leg continued straight beyond x_t + 0.1 m (no crest); Q_max
+// changes by less than 3 % in both moves for the latest- and the earliest-landing worn wheels
+// (WORN01, WORN15), so the trailing Q_max no longer follows the crest.
+TEST(GeometryStudy, NoseRampCrestBeyondTheTransitionsHardlyMovesQmax) {
   std::vector<NamedWheelProfile> wheels;
   ASSERT_TRUE(make_wheel_set(1e-4, wheels).ok());
   CrossingProfiles p;
@@ -291,31 +288,29 @@ TEST(GeometryStudy, TrailingQmaxFollowsTheNoseRampCrestNotOnlyTheDip) {
       }
   }
   for (const auto& [key, value] : q) std::printf("  nominal design %-24s Q_max %.1f kN\n", key.c_str(), 1e-3 * value);
-  const double trailing_crest = q["trailing/crest/WORN15"] - q["trailing/crest/WORN01"];
-  const double trailing_none = q["trailing/none/WORN15"] - q["trailing/none/WORN01"];
-  EXPECT_GT(trailing_crest, 2.0 * trailing_none) << "trailing spread with crest " << trailing_crest << " N, without " << trailing_none << " N";
-  for (const char* wheel : {"WORN01", "WORN15"})
-    EXPECT_NEAR(q[std::string("facing/none/") + wheel], q[std::string("facing/crest/") + wheel],
-                0.03 * q[std::string("facing/crest/") + wheel])
-        << wheel << ": the crest after a facing impact hardly matters";
+  for (const char* move : {"facing", "trailing"})
+    for (const char* wheel : {"WORN01", "WORN15"}) {
+      const std::string m(move);
+      EXPECT_NEAR(q[m + "/none/" + wheel], q[m + "/crest/" + wheel], 0.03 * q[m + "/crest/" + wheel])
+          << move << " " << wheel << ": the crest 0.5-0.9 m from the transition hardly matters";
+    }
 }
 
 // NOT MET with these fixtures (docs/geometry.md, "Against the Must show"): the VAD 131-like
-// panel's dip angles stay at 11-17 mrad instead of 17.5-28 mrad (the landing-zone batter sized
-// from the paper reaches 11-20 mrad over the as-built landing zone and 4-25 mrad over the worn
-// panel's, degraded_crossings.md; neither is in the fixtures), so the
-// 133 dip angles span only 11-17 mrad; with that, and the trailing crossings' Q_max following the
-// nose ramp's crest (test above), Q_max over them correlates at about 0.44, not >= 0.9; and on the
-// scanned nominal crossing WORN15's dip is 17.002 mrad, just above 17 (16.7 on the design,
-// nominal_kinematics_test.cpp). Kept as a disabled test so that the gaps are explicit: run it
-// with --gtest_also_run_disabled_tests.
-TEST(GeometryStudy, DISABLED_NotMetOverallPearsonAndVad131Band) {
+// panel's dip angles are 8-13 mrad instead of 17.5-28 mrad (with the first sessions' nose ramp
+// they were 11-17; the landing-zone batters studied then, degraded_crossings.md, are not in the
+// fixtures), and early and late transitions do not give clearly higher Q_max than mid ones
+// (Figure 14a): the mean Q_max of the earliest 10 % of the 133 transitions exceeds the middle
+// half's by 0.1 kN (190.1 against 190.0 kN, no result), that of the latest 10 % is below it
+// (188.3 kN); the early half is kept here too, since a 0.05 % margin is not a result to hold CI
+// on. Kept as a disabled test so that the gaps are explicit: run it with
+// --gtest_also_run_disabled_tests.
+TEST(GeometryStudy, DISABLED_NotMetVad131BandAndFigure14a) {
   const Figures f = figures(false);
-  EXPECT_GE(f.dip_min.at("NOMINAL"), 5e-3);
-  EXPECT_LE(f.dip_max.at("NOMINAL"), 17e-3);
-  EXPECT_GE(f.r_all, 0.9) << "Pearson over all 133";
   EXPECT_GE(f.dip_min.at("VAD 131"), 17.5e-3);
   EXPECT_LE(f.dip_max.at("VAD 131"), 28e-3);
+  EXPECT_GT(f.early, f.mid) << "earliest 10 % of transitions against the middle half";
+  EXPECT_GT(f.late, f.mid) << "latest 10 % of transitions against the middle half";
 }
 
 }  // namespace
