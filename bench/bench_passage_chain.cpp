@@ -306,7 +306,7 @@ std::map<std::string, double> run_stages(const std::vector<Blob>& blobs) {
     lap("saturation", since);
     railcm::DetectionSignal detection;
     if (!railcm::make_detection_signal(accel, fs, detection).ok()) continue;
-    lap("detection copy (500 Hz)", since);
+    lap("detection copy (333 Hz)", since);
     railcm::SpeedEstimate estimate;
     if (!railcm::estimate_train_speed(detection, railcm::kX2AxleSpacing, estimate).ok()) continue;
     const double v = estimate.speed;

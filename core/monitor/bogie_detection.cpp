@@ -79,6 +79,29 @@ Vec moving_average(const Vec& x, Eigen::Index n) {
   return y;
 }
 
+// y[i] = x at the (fractional) index i + offset, linearly interpolated, 0 outside the record.
+// The offset is the same for every i, so is its fractional part: two shifted copies, no branch
+// per sample.
+Vec shifted(const Vec& x, double offset) {
+  const Eigen::Index n = x.size();
+  Vec y = Vec::Zero(n);
+  const double whole = std::floor(offset), frac = offset - whole;
+  if (!(std::fabs(whole) < static_cast<double>(n))) return y;
+  const auto k = static_cast<Eigen::Index>(whole);
+  // i + offset in [0, n - 1]: i + k >= 0, and i + k <= n - 1 (or <= n - 2 when frac > 0).
+  const Eigen::Index first = std::max<Eigen::Index>(0, -k);
+  const Eigen::Index last = std::min<Eigen::Index>(n - 1, n - 1 - k - (frac > 0 ? 1 : 0));
+  if (last < first) return y;
+  const Eigen::Index count = last - first + 1;
+  const auto at = x.segment(first + k, count);
+  if (frac > 0) {
+    y.segment(first, count) = at + (x.segment(first + k + 1, count) - at) * frac;
+  } else {
+    y.segment(first, count) = at;
+  }
+  return y;
+}
+
 }  // namespace
 
 Status make_detection_signal(ConstVecRef accel, double fs, DetectionSignal& out) {
@@ -190,22 +213,12 @@ Status detect_bogies(const DetectionSignal& signal, double speed, double axle_sp
   const double samples_per_metre = fs / speed;
   const auto smooth = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(samples_per_metre) | 1);
   const Vec energy = moving_average(band.array().square().matrix(), smooth).array().sqrt().matrix();
-  // Half a wheelbase in samples, not rounded: at 500 Hz a rounded one is a few per cent short,
+  // Half a wheelbase in samples, not rounded: at 333-500 Hz a rounded one is a few per cent short,
   // enough to move the centre of a bogie with one violently impacting axle by 0.4 m.
   const double half_pair = 0.5 * axle_spacing * samples_per_metre;
   const Eigen::Index n = energy.size();
-  auto energy_at = [&](double x) {  // linear interpolation, 0 outside the record
-    if (!(x >= 0) || x > static_cast<double>(n - 1)) return 0.0;
-    const auto j = static_cast<Eigen::Index>(x);
-    if (j == n - 1) return energy[j];
-    return energy[j] + (energy[j + 1] - energy[j]) * (x - static_cast<double>(j));
-  };
-  Vec score = Vec::Zero(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    // The geometric mean asks for a pulse on both sides, so one axle alone scores low.
-    const double t = static_cast<double>(i);
-    score[i] = std::sqrt(energy_at(t - half_pair) * energy_at(t + half_pair));
-  }
+  // The geometric mean asks for a pulse on both sides, so one axle alone scores low.
+  Vec score = (shifted(energy, -half_pair).array() * shifted(energy, half_pair).array()).sqrt().matrix();
   if (n == 0 || score.maxCoeff() <= 0) return Status::Ok();
 
   // Local maxima, strongest first, none closer than 2 axle spacings to a stronger one (the

@@ -35,15 +35,17 @@ inline constexpr double kQuasiStaticLongWavelength = 20.0;
 inline constexpr double kQuasiStaticShortWavelength = 1.5;
 
 // The detectors (speed, bogies) work on a copy of the recording decimated to about
-// kDetectionRate: the quasi-static band ends at v/1.5 <= 73 Hz and the axle envelope's at 30 Hz,
-// so the full 2 kHz only costs time. The copy is low-passed by a linear-phase (zero-delay)
-// Kaiser windowed sinc of 2 * kDetectionHalfTaps * step + 1 taps with its -6 dB point at the
-// new Nyquist frequency (at 2 kHz: 33 taps, gain within 2e-4 of 1 up to 90 Hz; what would fold
-// back into 0-73 Hz, from 427 Hz up, is 83 dB down or more: SciPy's freqz of the same firwin),
-// the recording extended by even reflection.
+// kDetectionRate (333.3 Hz from 2 kHz, a step of 6): the quasi-static band ends at v/1.5 <= 73 Hz
+// and the axle envelope's at 30 Hz, so the full 2 kHz only costs time. The copy is low-passed by
+// a linear-phase (zero-delay) Kaiser windowed sinc of 2 * kDetectionHalfTaps * step + 1 taps with
+// its -6 dB point at the new Nyquist frequency (at 2 kHz: 61 taps, gain within 1.6e-4 of 1 up to
+// 73 Hz; what would fold back into 0-73 Hz, from 260 Hz up, is 81 dB down or more: SciPy's
+// freqz of the same firwin), the recording extended by even reflection. At 250 Hz the worst
+// speed error of train_speed_test rose to 1.01 % (a clipped 160 km/h passage); at 333.3 Hz it
+// is 0.49 %, against 0.57 % at 500 Hz, for two thirds of the detectors' cost.
 // A recording at under twice kDetectionRate is used as it is.
-inline constexpr double kDetectionRate = 500.0;  // Hz
-inline constexpr int kDetectionHalfTaps = 4;     // per decimation step
+inline constexpr double kDetectionRate = 333.0;  // Hz (a step of fs / 333 rounded down)
+inline constexpr int kDetectionHalfTaps = 5;     // per decimation step
 inline constexpr double kDetectionKaiserBeta = 8.0;
 struct DetectionSignal {
   Vec samples;    // m/s², sample i at time i / rate

@@ -17,14 +17,15 @@ Vec sinusoid(double f, double fs, Eigen::Index n, double amplitude = 1.0, double
   return x;
 }
 
-TEST(DetectionSignal, DecimatesTo500HzWithoutDelayAndKeepsTheBands) {
+TEST(DetectionSignal, DecimatesBySixWithoutDelayAndKeepsTheBands) {
   const double fs = 2000;
   const Eigen::Index n = 16000;
-  for (double f : {1.0, 30.0, 73.0, 90.0}) {
+  // 73 Hz is the top of the quasi-static band at 110 m/s (v / 1.5 m).
+  for (double f : {1.0, 30.0, 60.0, 73.0}) {
     DetectionSignal d;
     ASSERT_TRUE(make_detection_signal(sinusoid(f, fs, n), fs, d).ok());
-    ASSERT_EQ(d.rate, 500.0);
-    ASSERT_EQ(d.samples.size(), n / 4);
+    ASSERT_EQ(d.rate, fs / 6);
+    ASSERT_EQ(d.samples.size(), n / 6);
     // Away from the ends the copy is the same sinusoid, sampled at its own times, to 2.5e-4.
     const Vec expected = sinusoid(f, d.rate, d.samples.size());
     const double error = (d.samples - expected).segment(100, d.samples.size() - 200).cwiseAbs().maxCoeff();
@@ -33,9 +34,9 @@ TEST(DetectionSignal, DecimatesTo500HzWithoutDelayAndKeepsTheBands) {
 }
 
 TEST(DetectionSignal, NothingFoldsIntoTheBands) {
-  // 427-573 Hz would fold into 0-73 Hz at 500 Hz, 927-1000 Hz into 0-73 Hz too.
+  // At 333.3 Hz, 260-407 Hz, 593-740 Hz and 927-1000 Hz would fold into 0-73 Hz.
   const double fs = 2000;
-  for (double f : {427.0, 470.0, 500.0, 530.0, 573.0, 940.0}) {
+  for (double f : {260.0, 300.0, 333.3, 370.0, 407.0, 593.0, 666.7, 740.0, 940.0, 1000.0 - 1e-3}) {
     DetectionSignal d;
     ASSERT_TRUE(make_detection_signal(sinusoid(f, fs, 16000, 1000.0), fs, d).ok());
     const double peak = d.samples.segment(100, d.samples.size() - 200).cwiseAbs().maxCoeff();
@@ -61,11 +62,11 @@ TEST(DetectionSignal, EndsOnAnImpactDoNotRing) {
 
 TEST(DetectionSignal, LowRatesAndShortRecordsAreUsedAsTheyAre) {
   DetectionSignal d;
-  const Vec x = sinusoid(10.0, 800.0, 4000);
-  ASSERT_TRUE(make_detection_signal(x, 800.0, d).ok());
-  EXPECT_EQ(d.rate, 800.0);
+  const Vec x = sinusoid(10.0, 600.0, 4000);  // under twice kDetectionRate
+  ASSERT_TRUE(make_detection_signal(x, 600.0, d).ok());
+  ASSERT_EQ(d.rate, 600.0);
   EXPECT_EQ((d.samples - x).cwiseAbs().maxCoeff(), 0.0);
-  const Vec short_record = sinusoid(10.0, 2000.0, 200);  // 50 samples at 500 Hz: too few to decimate
+  const Vec short_record = sinusoid(10.0, 2000.0, 300);  // 50 samples at 333 Hz: too few to decimate
   ASSERT_TRUE(make_detection_signal(short_record, 2000.0, d).ok());
   EXPECT_EQ(d.rate, 2000.0);
   EXPECT_FALSE(make_detection_signal(x, 0.0, d).ok());
