@@ -201,6 +201,87 @@ void moving_average(float* v, size_t n, size_t stride, int half, std::vector<dou
   }
 }
 
+// A fixed-seed generator of hypotheses (splitmix64): the same cloud gives the same frame.
+std::uint64_t next_random(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// Top of rail as the highest extended plane of the cloud, w = pa + pb u + pc v in the principal
+// frame (u along the scan, v across, w up). A trimmed fit around a quantile of the heights is
+// drawn to the lowered nose top when that covers much of the scan (a nose lowered over most of
+// the scanned length tilted such a fit by 15 mrad): the nose top is itself nearly a plane.
+// Hypotheses through three points of the upper heights are kept only if almost nothing of the
+// cloud lies above them, the one with most points on it wins, and least squares on its points
+// refines it.
+Status fit_top_of_rail(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w,
+                       double& pa, double& pb, double& pc) {
+  constexpr int kHypotheses = 400;
+  constexpr double kOnPlane = 0.00015;     // m, a point on the hypothesis (about 4 sigma of scanner noise)
+  constexpr double kAbove = 0.0003;        // m, a point above it
+  constexpr double kAboveShare = 0.002;    // at most this share of the cloud may lie above
+  const size_t n = u.size();
+  const double level = quantile(w, 0.7);
+  std::vector<size_t> upper;
+  for (size_t p = 0; p < n; ++p)
+    if (w[p] >= level) upper.push_back(p);
+  std::vector<double> uu, vu;
+  for (const size_t p : upper) {
+    uu.push_back(u[p]);
+    vu.push_back(v[p]);
+  }
+  // Triangles smaller than 2 % of the upper layer's extent define a plane poorly.
+  const double min_det = 0.02 * (quantile(uu, 0.95) - quantile(uu, 0.05)) * (quantile(vu, 0.95) - quantile(vu, 0.05));
+  const size_t stride = std::max<size_t>(1, n / 20000);
+  std::vector<size_t> sample;
+  for (size_t p = 0; p < n; p += stride) sample.push_back(p);
+  const size_t above_max = size_t(kAboveShare * double(sample.size()));
+  std::uint64_t state = 20190604;
+  long long best = -1;
+  for (int h = 0; h < kHypotheses && !upper.empty(); ++h) {
+    const size_t i = upper[next_random(state) % upper.size()], j = upper[next_random(state) % upper.size()],
+                 k = upper[next_random(state) % upper.size()];
+    const double det = (u[j] - u[i]) * (v[k] - v[i]) - (u[k] - u[i]) * (v[j] - v[i]);
+    if (!(std::abs(det) > min_det)) continue;
+    Eigen::Matrix3d A;
+    A << 1.0, u[i], v[i], 1.0, u[j], v[j], 1.0, u[k], v[k];
+    const Eigen::Vector3d c = A.partialPivLu().solve(Eigen::Vector3d(w[i], w[j], w[k]));
+    long long on = 0;
+    size_t above = 0;
+    for (const size_t p : sample) {
+      const double r = w[p] - (c(0) + c(1) * u[p] + c(2) * v[p]);
+      if (r > kAbove && ++above > above_max) break;
+      if (std::abs(r) <= kOnPlane) ++on;
+    }
+    if (above > above_max || on <= best) continue;
+    best = on;
+    pa = c(0);
+    pb = c(1);
+    pc = c(2);
+  }
+  if (best < 0) return Status::Error("no recognisable crossing: no flat top of rail found");
+  for (const double band : {0.0002, 0.0001, 0.0001}) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b(0, 0, 0);
+    long long m = 0;
+    for (size_t p = 0; p < n; ++p) {
+      if (std::abs(w[p] - (pa + pb * u[p] + pc * v[p])) > band) continue;
+      const Eigen::Vector3d f(1.0, u[p], v[p]);
+      A += f * f.transpose();
+      b += f * w[p];
+      ++m;
+    }
+    if (m < kMinPoints) return Status::Error("no recognisable crossing: no flat top of rail found");
+    const Eigen::Vector3d c = A.ldlt().solve(b);
+    pa = c(0);
+    pb = c(1);
+    pc = c(2);
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& out) {
@@ -262,28 +343,9 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
     }
   }
 
-  // 2b. Top of rail: a plane fitted to the top points, trimmed ever more tightly.
+  // 2b. Top of rail: the highest extended plane (fit_top_of_rail).
   double pa = 0, pb = 0, pc = 0;  // w = pa + pb u + pc v
-  std::vector<double> r(n);
-  for (const double band : {0.002, 0.001, 0.0005, 0.0002, 0.0001, 0.0001}) {
-    for (size_t p = 0; p < n; ++p) r[p] = w[p] - (pa + pb * u[p] + pc * v[p]);
-    const double top = quantile(r, 0.8);
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b(0, 0, 0);
-    long long m = 0;
-    for (size_t p = 0; p < n; ++p) {
-      if (std::abs(r[p] - top) > band) continue;
-      const Eigen::Vector3d f(1.0, u[p], v[p]);
-      A += f * f.transpose();
-      b += f * w[p];
-      ++m;
-    }
-    if (m < kMinPoints) return Status::Error("no recognisable crossing: no flat top of rail found");
-    const Eigen::Vector3d c = A.ldlt().solve(b);
-    pa = c(0);
-    pb = c(1);
-    pc = c(2);
-  }
+  RAILCM_RETURN_IF_ERROR(fit_top_of_rail(u, v, w, pa, pb, pc));
   // The plane's frame: normal nz, in-plane axes nx (along e0) and ny.
   Eigen::Vector3d nz = (e2 - pb * e0 - pc * e1).normalized();
   Eigen::Vector3d nx = (e0 - nz * nz.dot(e0)).normalized();
@@ -383,9 +445,9 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
   }
   // Lateral reference: the edge line above locates the last points of the gauge-side flank,
   // which a scan samples coarsely. The gauge corner is located instead where its surface passes
-  // `gauge_reference_depth` below the top of rail, a lateral position fixed by the rail head's
-  // gauge-corner radius, in bins where the head's top is at the top of rail; a line through
-  // those positions corrects the lateral offset and the yaw.
+  // `gauge_reference_depth` below the head's flat top, a lateral position fixed by the rail
+  // head's gauge-corner radius, in bins where that top is flat; a line through those positions
+  // corrects the lateral offset and the yaw.
   {
     const double depth = o.gauge_reference_depth;
     const int ref_bins = int((tx_max - tx_min) / kEdgeBin) + 1;
@@ -398,14 +460,18 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
     std::vector<double> rx, ry;
     for (int k = 0; k < ref_bins; ++k) {
       const auto& pts = in_bin[size_t(k)];
-      // The top at ToR: points 10..20 mm from the gauge line near z = 0.
+      // The head's top: points 10..20 mm from the gauge line, flat (within 0.3 mm between their
+      // 10th and 90th percentiles), at ToR or below it where the nose is lowered (a nose lowered
+      // over the whole scan leaves no bins at ToR behind the tip); the corner is located at
+      // `depth` below that local top.
       std::vector<double> top;
       for (size_t p : pts)
         if (ty[p] - o.gauge_line_y > 0.010) top.push_back(tz[p]);
-      if (top.size() < 20 || std::abs(quantile(top, 0.5)) > 0.0002) continue;
+      if (top.size() < 20 || quantile(top, 0.9) - quantile(top, 0.1) > 0.0003) continue;
+      const double level = quantile(top, 0.5);
       double sy = 0, sz = 0, syy = 0, syz = 0, m = 0, sx = 0;
       for (size_t p : pts) {
-        if (std::abs(tz[p] + depth) > 0.0008 || ty[p] - o.gauge_line_y > 0.010) continue;
+        if (std::abs(tz[p] - level + depth) > 0.0008 || ty[p] - o.gauge_line_y > 0.010) continue;
         sy += ty[p];
         sz += tz[p];
         syy += ty[p] * ty[p];
@@ -418,7 +484,7 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
       const double beta = (m * syz - sy * sz) / det, alpha = (sz - beta * sy) / m;
       if (!(beta > 0.3)) continue;  // the corner rises into the head
       rx.push_back(sx / m);
-      ry.push_back((-depth - alpha) / beta);
+      ry.push_back((level - depth - alpha) / beta);
     }
     if (rx.size() < 20)
       return Status::Error("no recognisable crossing: the gauge corner of nose and wing rail was not found at " +

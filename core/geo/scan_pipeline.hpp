@@ -35,7 +35,7 @@ struct ScanOptions {
   double longitudinal_window = 0.020;  // m, moving average
   double station = 0.010;              // m, profile spacing
   double gauge_line_y = -0.0325;       // m, where the gauge line lies in the wheel frame
-  // The gauge corner passes gauge_reference_depth below the top of rail this far from the
+  // The gauge corner passes gauge_reference_depth below the head's flat top this far from the
   // gauge line: 4.69 mm for the 13 mm gauge-corner radius of 60E1 at 3 mm depth.
   double gauge_reference_depth = 0.003;  // m
   double gauge_reference_offset = 0.013 - std::sqrt(0.013 * 0.013 - 0.010 * 0.010);  // m
