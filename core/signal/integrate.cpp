@@ -67,26 +67,36 @@ int integrate_fd_padding(int n, double fs, double f_highpass, int order, double 
   return static_cast<int>(std::ceil(std::min(wanted, cap)));
 }
 
-namespace {
-
-// tan(pi k / (length warp_step)) for k = 0..length/2, shared by every integration at that length:
-// the high-pass gain per bin is then a few multiplications instead of two tan calls. The FFT
-// length ladder keeps the number of lengths small; long ones are not cached (their tables are large).
-std::shared_ptr<const std::vector<double>> tan_table(int length, int warp_step) {
+// The tables for one length and warp step, shared by every integration at them: the gain per
+// bin is then a few multiplications instead of two tan calls and three divisions. The FFT
+// length ladder keeps the number of lengths small; long ones are not cached (their tables are
+// large).
+std::shared_ptr<const SpectralIntegrator::BinTables> SpectralIntegrator::bin_tables(int length, int warp_step) {
   auto make = [length, warp_step] {
-    auto table = std::make_shared<std::vector<double>>(length / 2 + 1);
+    auto tables = std::make_shared<BinTables>();
+    const int bins = length / 2 + 1;
+    tables->tan.resize(bins), tables->inverse_tan.resize(bins);
+    tables->inverse_k.resize(bins), tables->inverse_k2.resize(bins);
     const double scale = std::numbers::pi / (static_cast<double>(length) * warp_step);
-    for (int k = 0; k <= length / 2; ++k) (*table)[k] = std::tan(scale * k);
-    return table;
+    for (int k = 0; k < bins; ++k) {
+      const double t = std::tan(scale * k), kk = static_cast<double>(k);
+      tables->tan[k] = t;
+      tables->inverse_tan[k] = k > 0 ? 1.0 / t : 0.0;
+      tables->inverse_k[k] = k > 0 ? 1.0 / kk : 0.0;
+      tables->inverse_k2[k] = k > 0 ? 1.0 / (kk * kk) : 0.0;
+    }
+    return std::shared_ptr<const BinTables>(std::move(tables));
   };
   if (length > (1 << 21)) return make();
   static std::mutex mutex;
-  static std::map<std::pair<int, int>, std::shared_ptr<const std::vector<double>>> cache;
+  static std::map<std::pair<int, int>, std::shared_ptr<const BinTables>> cache;
   std::lock_guard<std::mutex> lock(mutex);
   auto& entry = cache[{length, warp_step}];
   if (!entry) entry = make();
   return entry;
 }
+
+namespace {
 
 // A raised cosine from `from` to `to` over `count` samples (exclusive of both ends), its
 // phase advanced by rotation (one cos per bridge, not per sample).
@@ -247,7 +257,7 @@ Status SpectralIntegrator::prepare_extended(ConstVecRef x, double fs, double f_l
   // Bridge from the right extension's last value round to the left extension's first.
   raised_cosine_bridge(ext[extended - 1], ext[0], bridge, ext + extended);
   RAILCM_RETURN_IF_ERROR(rfft_direct(ext, length, spectrum));
-  tan_table_ = tan_table(length, warp_step);
+  tables_ = bin_tables(length, warp_step);
   // prepare() raises f_padding_ to its cut-off; prepare_padded() accepts any.
   fs_ = fs, f_padding_ = 0, order_ = order, n_ = n, padding_ = padding, length_ = length;
   level_left_ = level_left, level_right_ = level_right, warp_step_ = warp_step;
@@ -330,7 +340,7 @@ Status SpectralIntegrator::below_every(double f_split, int split_order, int ever
   // most kAliasBound), so its samples every `every` are the inverse transform of its first
   // length / (2 every) bins at length / every.
   const double tan_s = std::tan(std::numbers::pi * f_split / (fs_ * warp_step_));
-  const double ratio_at_nyquist = tan_s / tan_table_->data()[length_ / every / 2];
+  const double ratio_at_nyquist = tan_s / tables_->tan[length_ / every / 2];
   if (every > 1 && std::pow(ratio_at_nyquist, 2 * split_order) > kAliasBound) {
     return Status::Error("f_split = " + fmt_num(f_split) + " Hz is too close to the Nyquist frequency of every " +
                          std::to_string(every) + "th sample");
@@ -348,7 +358,10 @@ Status SpectralIntegrator::inverse(int times, double f_highpass, Part part, doub
   const int length = length_ / every, bins = length / 2 + 1;
   const std::complex<double>* spectrum = spectrum_->as<std::complex<double>>();
   std::complex<double>* work = work_->as<std::complex<double>>();
-  const double* tan_k = tan_table_->data();
+  const double* tan_k = tables_->tan.data();
+  const double* inverse_tan = tables_->inverse_tan.data();
+  const double* inverse_k = tables_->inverse_k.data();
+  const double* inverse_k2 = tables_->inverse_k2.data();
   const double warped = fs_ * warp_step_;
   const double tan_c = f_highpass > 0 ? std::tan(std::numbers::pi * f_highpass / warped) : 0.0;
   const double tan_s = part == Part::kWhole ? 0.0 : std::tan(std::numbers::pi * f_split / warped);
@@ -375,7 +388,7 @@ Status SpectralIntegrator::inverse(int times, double f_highpass, Part part, doub
   for (int k = 1; k < plain; ++k) {
     double den = 1.0;
     if (k < k_unit) {
-      const double ratio2 = (tan_c / tan_k[k]) * (tan_c / tan_k[k]);
+      const double ratio2 = (tan_c * inverse_tan[k]) * (tan_c * inverse_tan[k]);
       double power = ratio2;
       for (int i = 1; i < order_; ++i) power *= ratio2;
       den = 1.0 + power;
@@ -383,7 +396,7 @@ Status SpectralIntegrator::inverse(int times, double f_highpass, Part part, doub
     double mask = 1.0;
     if (k < k_mask) {
       // q = (f_split / f)^(2 split_order) in the warped frequency: L = 1 / (1 + 1 / q).
-      const double ratio2 = (tan_s / tan_k[k]) * (tan_s / tan_k[k]);
+      const double ratio2 = (tan_s * inverse_tan[k]) * (tan_s * inverse_tan[k]);
       double q = ratio2;
       for (int i = 1; i < split_order; ++i) q *= ratio2;
       mask = part == Part::kAbove ? 1.0 / (1.0 + q) : 1.0 / (1.0 + 1.0 / q);
@@ -391,24 +404,21 @@ Status SpectralIntegrator::inverse(int times, double f_highpass, Part part, doub
     if (times == 0) {
       work[k] = spectrum[k] * (c0 * mask / den);
     } else if (times == 1) {
-      double g = c1 / k;
-      g /= den;
-      g *= mask;
+      const double g = c1 * inverse_k[k] * mask / den;
       work[k] = std::complex<double>(-g * spectrum[k].imag(), g * spectrum[k].real());
     } else {
-      const double kk = static_cast<double>(k) * k;
-      work[k] = spectrum[k] * (c2 * mask / (kk * den));
+      work[k] = spectrum[k] * (c2 * inverse_k2[k] * mask / den);
     }
   }
   if (times == 0) {
     for (int k = plain; k < last; ++k) work[k] = spectrum[k] * c0;
   } else if (times == 1) {
     for (int k = plain; k < last; ++k) {
-      const double g = c1 / k;
+      const double g = c1 * inverse_k[k];
       work[k] = std::complex<double>(-g * spectrum[k].imag(), g * spectrum[k].real());
     }
   } else {
-    for (int k = plain; k < last; ++k) work[k] = spectrum[k] * (c2 / (static_cast<double>(k) * k));
+    for (int k = plain; k < last; ++k) work[k] = spectrum[k] * (c2 * inverse_k2[k]);
   }
   if (times == 1 && length % 2 == 0) work[length / 2] = 0.0;
   if (every > 1) work[length / 2] = 0.0;  // counted once at length, twice at length_: and it is ~0

@@ -96,7 +96,13 @@ class SpectralIntegrator {
 
   Scratch scratch_;
   std::optional<ScratchLease> signal_, spectrum_, work_;
-  std::shared_ptr<const std::vector<double>> tan_table_;  // tan(pi k / (length warp_step)), k = 0..length/2
+  // Per bin k = 0..length/2 (k = 0 entries unused where they would divide by zero): the
+  // warped frequency t_k = tan(pi k / (length warp_step)), its reciprocal, 1 / k and 1 / k^2.
+  struct BinTables {
+    std::vector<double> tan, inverse_tan, inverse_k, inverse_k2;
+  };
+  static std::shared_ptr<const BinTables> bin_tables(int length, int warp_step);
+  std::shared_ptr<const BinTables> tables_;
   double fs_ = 0, f_padding_ = 0, level_left_ = 0, level_right_ = 0;
   int order_ = 0, n_ = 0, padding_ = 0, length_ = 0, warp_step_ = 1;
 };
