@@ -1,23 +1,28 @@
 // Reconstruction errors against the synthesizer's truth on a fixed set of noisy passages, to
 // compare two builds of the method (figures in docs/method.md):
 //
-//   build/bench/bench_reconstruction_errors [DUMP]
+//   build/bench/bench_reconstruction_errors [DUMP|-] [SEED_BASE]
 //
 // prints, per passage, the chosen f_hp and the RMS error of the displacement over the whole
 // recording relative to the true peak, then their mean and worst. With DUMP, it also writes the
 // errors and the cabin bogie's window of displacement (binary: per passage int32 seed, float64
 // error, f_hp, true peak, int32 count, count float64 samples) for a side-by-side comparison of
-// two builds (docs/method.md gives the numpy lines that compare two dumps).
+// two builds (docs/method.md gives the numpy lines that compare two dumps). SEED_BASE (default
+// 1000) picks another set of 48 passages: seeds SEED_BASE + 1 .. SEED_BASE + 48.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "core/monitor/motion_reconstruction.hpp"
 #include "fixtures/synth/passage_synth.hpp"
 
 int main(int argc, char** argv) {
-  std::FILE* dump = argc > 1 ? std::fopen(argv[1], "wb") : nullptr;
-  if (argc > 1 && !dump) {
+  const bool dumping = argc > 1 && std::string(argv[1]) != "-";
+  std::FILE* dump = dumping ? std::fopen(argv[1], "wb") : nullptr;
+  const uint64_t seed_base = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1000;
+  if (dumping && !dump) {
     std::fprintf(stderr, "cannot write %s\n", argv[1]);
     return 1;
   }
@@ -28,7 +33,7 @@ int main(int argc, char** argv) {
     spec.speed = (130.0 + (seed % 4) * 25.0) / 3.6;
     spec.support = seed % 2 ? "stiff" : "soft";
     spec.degradation = 0.1 + 0.02 * (seed % 10);
-    spec.seed = 1000 + static_cast<uint64_t>(seed);
+    spec.seed = seed_base + static_cast<uint64_t>(seed);
     spec.noise_rms = 0.05, spec.drift_amplitude = 0.05;
     spec.power_car_leading = seed % 3 != 0;
     railcm::synth::Passage p;
