@@ -59,8 +59,8 @@ Status band_at_rest(ConstVecRef x, double fs, Eigen::Index fade, double f_low, d
   Vec extended = Vec::Zero(n + 2 * pad);
   extended.segment(pad, n) = faded_ends(x, fade);
   Vec out;
-  RAILCM_RETURN_IF_ERROR(bandpass(extended, fs, f_low, f_high, 4, out));
-  band = out.segment(pad, n);
+  RAILCM_RETURN_IF_ERROR(bandpass_after_rest(extended, fs, f_low, f_high, 4, pad, out));
+  band = out.head(n);
   return Status::Ok();
 }
 

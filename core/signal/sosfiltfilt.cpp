@@ -100,7 +100,12 @@ int sosfiltfilt_padlen(const SosMatrix& sos) {
   return 3 * (2 * sections + 1 - std::min(b2_zero, a2_zero));
 }
 
-Status sosfiltfilt(const SosMatrix& sos, ConstVecRef x, Vec& y) {
+namespace {
+
+// The zero-phase filter of x over its odd extension, run from extension sample `skip` on in
+// both directions (the first `skip` samples of the extension must be zero); y gets the
+// outputs from x's sample `first` on.
+Status filter_both_ways(const SosMatrix& sos, ConstVecRef x, Eigen::Index skip, Eigen::Index first, Vec& y) {
   SosStates zi;
   RAILCM_RETURN_IF_ERROR(sosfilt_zi(sos, zi));
   const Eigen::Index n = x.size();
@@ -120,11 +125,33 @@ Status sosfiltfilt(const SosMatrix& sos, ConstVecRef x, Vec& y) {
   ext.segment(edge, n) = x;
   for (Eigen::Index j = 0; j < edge; ++j) ext[edge + n + j] = 2.0 * x[n - 1] - x[n - 2 - j];
 
-  run_cascade(sos, zi, ext[0], ext.data(), 1, m);
+  // Over the zeros the forward pass would stay at the zero state and put out zeros.
+  run_cascade(sos, zi, ext[0], ext.data() + skip, 1, m - skip);
   // The backward pass runs over the reversed forward output, i.e. from the last sample down.
-  run_cascade(sos, zi, ext[m - 1], ext.data() + (m - 1), -1, m);
-  y = ext.segment(edge, n);
+  run_cascade(sos, zi, ext[m - 1], ext.data() + (m - 1), -1, m - skip);
+  y = ext.segment(edge + first, n - first);
   return Status::Ok();
+}
+
+}  // namespace
+
+Status sosfiltfilt(const SosMatrix& sos, ConstVecRef x, Vec& y) { return filter_both_ways(sos, x, 0, 0, y); }
+
+Status sosfiltfilt_after_rest(const SosMatrix& sos, ConstVecRef x, Eigen::Index rest, Vec& y) {
+  if (rest < 0 || rest > x.size()) {
+    return Status::Error("rest = " + std::to_string(rest) + " must lie in [0, " + std::to_string(x.size()) + "]");
+  }
+  for (Eigen::Index i = 0; i < rest; ++i) {
+    if (x[i] != 0.0) {
+      return Status::Error("sample " + std::to_string(i) + " of the " + std::to_string(rest) +
+                           " said to be at rest is " + fmt_num(x[i]) + ", not 0");
+    }
+  }
+  // The odd extension of the left end is zero when x[0 .. edge] is, i.e. for rest > edge; then
+  // the extension's first edge + rest samples are zero.
+  const Eigen::Index edge = sosfiltfilt_padlen(sos);
+  const Eigen::Index skip = rest > edge ? edge + rest : 0;
+  return filter_both_ways(sos, x, skip, rest, y);
 }
 
 }  // namespace railcm

@@ -24,4 +24,11 @@ int sosfiltfilt_padlen(const SosMatrix& sos);
 // sections per sweep), forward then backward.
 Status sosfiltfilt(const SosMatrix& sos, ConstVecRef x, Vec& y);
 
+// sosfiltfilt for an x whose first `rest` samples are zero (a record brought to rest and
+// extended by zeros), without running the sections over them: y gets x.size() - rest samples,
+// equal bit for bit to sosfiltfilt(sos, x)[rest:]. (From a zero state zeros filter to zeros, so
+// the forward pass may start where the data start; the backward pass stops there, its outputs
+// before it being dropped.) Error when a sample of x[0, rest) is not zero.
+Status sosfiltfilt_after_rest(const SosMatrix& sos, ConstVecRef x, Eigen::Index rest, Vec& y);
+
 }  // namespace railcm

@@ -33,4 +33,14 @@ Status bandpass(ConstVecRef x, double fs, double f_low, double f_high, int order
   return sosfiltfilt(sos, x, y);
 }
 
+Status bandpass_after_rest(ConstVecRef x, double fs, double f_low, double f_high, int order, Eigen::Index rest,
+                           Vec& y) {
+  RAILCM_RETURN_IF_ERROR(check_sampling_rate(fs));
+  RAILCM_RETURN_IF_ERROR(check_filter_order(order));
+  RAILCM_RETURN_IF_ERROR(check_band("f_low", f_low, "f_high", f_high, fs));
+  SosMatrix sos;
+  RAILCM_RETURN_IF_ERROR(butter_sos(order, BandType::Bandpass, f_low, f_high, fs, sos));
+  return sosfiltfilt_after_rest(sos, x, rest, y);
+}
+
 }  // namespace railcm

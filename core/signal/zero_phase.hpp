@@ -12,5 +12,10 @@ namespace railcm {
 Status lowpass(ConstVecRef x, double fs, double fc, int order, Vec& y);
 Status highpass(ConstVecRef x, double fs, double fc, int order, Vec& y);
 Status bandpass(ConstVecRef x, double fs, double f_low, double f_high, int order, Vec& y);
+// bandpass of an x whose first `rest` samples are zero, without filtering over them: y gets
+// x.size() - rest samples, equal bit for bit to bandpass's from sample `rest` on
+// (sosfiltfilt_after_rest).
+Status bandpass_after_rest(ConstVecRef x, double fs, double f_low, double f_high, int order, Eigen::Index rest,
+                           Vec& y);
 
 }  // namespace railcm

@@ -121,5 +121,38 @@ TEST(Sosfiltfilt, RejectsBadInput) {
             "sos row 0 has a pole at z = 1, so it has no steady state for a step");
 }
 
+TEST(Sosfiltfilt, AfterRestEqualsTheWholeFilterBitForBit) {
+  // A band-pass of order 4 (4 sections, padlen 27), a record with zeros ahead of it: the
+  // outputs from the end of the zeros on are sosfiltfilt's, to the last bit, for stretches
+  // of zeros shorter and longer than the padding.
+  const SosMatrix sos = design(4, BandType::Bandpass, 2.0, 60.0, 500.0);
+  const Eigen::Index data = 900;
+  for (Eigen::Index rest : {0, 10, 27, 28, 400}) {
+    Vec x = Vec::Zero(rest + data);
+    for (Eigen::Index i = 0; i < data; ++i) {
+      const double t = static_cast<double>(i) / 500.0;
+      x[rest + i] = std::sin(2 * std::numbers::pi * 7.0 * t) * (1 - std::cos(2 * std::numbers::pi * t / 1.8)) + 0.1 * std::cos(97.0 * t * t);
+    }
+    Vec whole, after;
+    ASSERT_TRUE(sosfiltfilt(sos, x, whole).ok());
+    ASSERT_TRUE(sosfiltfilt_after_rest(sos, x, rest, after).ok()) << rest;
+    ASSERT_EQ(after.size(), data) << rest;
+    EXPECT_EQ(after, whole.segment(rest, data)) << "rest " << rest << ": largest difference "
+                                                << (after - whole.segment(rest, data)).cwiseAbs().maxCoeff();
+  }
+}
+
+TEST(Sosfiltfilt, AfterRestChecksTheRest) {
+  const SosMatrix sos = design(2, BandType::Bandpass, 2.0, 60.0, 500.0);
+  Vec x = Vec::Zero(300);
+  x[40] = 0.5;
+  Vec y;
+  EXPECT_EQ(sosfiltfilt_after_rest(sos, x, 50, y).message(), "sample 40 of the 50 said to be at rest is 0.5, not 0");
+  EXPECT_EQ(sosfiltfilt_after_rest(sos, x, 301, y).message(), "rest = 301 must lie in [0, 300]");
+  EXPECT_EQ(sosfiltfilt_after_rest(sos, x, -1, y).message(), "rest = -1 must lie in [0, 300]");
+  ASSERT_TRUE(sosfiltfilt_after_rest(sos, x, 40, y).ok());
+  EXPECT_EQ(y.size(), 260);
+}
+
 }  // namespace
 }  // namespace railcm
