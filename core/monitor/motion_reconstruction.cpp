@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/format.hpp"
 #include "core/signal/integrate.hpp"
@@ -119,15 +120,18 @@ class Baseline {
       const double t0 = points_[k].t, h = points_[k + 1].t - t0, inv_h = 1.0 / h, h2 = h * h / 6.0;
       const double l0 = level_[k], m0 = m_[k], m1 = m_[k + 1], dl = level_[k + 1] - l0;
       const double c1 = dl - h2 * (2 * m0 + m1), c2 = 3 * h2 * m0, c3 = h2 * (m1 - m0);
+      // 32-bit sample indices (the integration has already limited the record to 2^27): their conversion
+      // to double vectorises with SSE2, a 64-bit one does not; the values are the same.
       double* out = u.data();
-      for (Eigen::Index j = i; j < end; ++j) {
+      const int j0 = static_cast<int>(i), j1 = static_cast<int>(end);
+      for (int j = j0; j < j1; ++j) {
         const double b = (static_cast<double>(j) * dt - t0) * inv_h;
         out[j] -= l0 + b * (c1 + b * (c2 + b * c3));
       }
       if (velocity) {
         double* vel = velocity->data();
         const double d1 = c1 * inv_h, d2 = 2 * c2 * inv_h, d3 = 3 * c3 * inv_h;
-        for (Eigen::Index j = i; j < end; ++j) {
+        for (int j = j0; j < j1; ++j) {
           const double b = (static_cast<double>(j) * dt - t0) * inv_h;
           vel[j] -= d1 + b * (d2 + b * d3);
         }
@@ -180,7 +184,11 @@ Vec without_line(ConstVecRef x) {
   const double mx = sx / nn, stt = nn * (nn * nn - 1) / 12.0;  // sum of (i - mt)^2
   const double slope = stt > 0 ? (stx - mt * sx) / stt : 0.0;
   Vec y(n);
-  for (Eigen::Index i = 0; i < n; ++i) y[i] = x[i] - mx - slope * (static_cast<double>(i) - mt);
+  if (n <= std::numeric_limits<int>::max()) {  // a 32-bit index's conversion vectorises (SSE2)
+    for (int i = 0; i < static_cast<int>(n); ++i) y[i] = x[i] - mx - slope * (static_cast<double>(i) - mt);
+  } else {
+    for (Eigen::Index i = 0; i < n; ++i) y[i] = x[i] - mx - slope * (static_cast<double>(i) - mt);
+  }
   return y;
 }
 
