@@ -165,11 +165,13 @@ Status axle_envelope(ConstVecRef accel, double fs, Vec& envelope, double& rate) 
 Status check_axle_pulses(const Vec& envelope) {
   if (envelope.size() == 0) return Status::Error("no axle found: the signal is empty");
   std::vector<double> sorted(envelope.data(), envelope.data() + envelope.size());
-  auto order_statistic = [&](size_t k) {
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
-    return sorted[k];
-  };
-  const double high = order_statistic(sorted.size() * 95 / 100), median = order_statistic(sorted.size() / 2);
+  const auto k_high = static_cast<std::ptrdiff_t>(sorted.size() * 95 / 100);
+  const auto k_median = static_cast<std::ptrdiff_t>(sorted.size() / 2);
+  std::nth_element(sorted.begin(), sorted.begin() + k_high, sorted.end());
+  const double high = sorted[static_cast<size_t>(k_high)];
+  // Everything before the 95th percentile is at most it, so the median is among those.
+  std::nth_element(sorted.begin(), sorted.begin() + k_median, sorted.begin() + k_high);
+  const double median = sorted[static_cast<size_t>(k_median)];
   if (high > 0 && high >= kMinAxleContrast * median) return Status::Ok();
   return Status::Error("no axle found: the signal shows no axle pulses above its noise (the axle envelope's 95th "
                        "percentile is " + fmt_num(median > 0 ? high / median : 0) + " times its median, below " +
