@@ -182,7 +182,8 @@ class PassageReader {
     job.t_start = sqlite3_column_double(r, 1);
     job.input.fs = sqlite3_column_double(r, 2);
     job.input.range_g = sqlite3_column_double(r, 3);
-    const std::string error = decode(sqlite3_column_blob(r, 4), static_cast<size_t>(sqlite3_column_bytes(r, 4)), job.accel);
+    const std::string error =
+        decode_float32(sqlite3_column_blob(r, 4), static_cast<size_t>(sqlite3_column_bytes(r, 4)), job.accel);
     if (!error.empty()) job.decode_error = "accel: " + error;
     if (sqlite3_column_type(r, 5) != SQLITE_NULL) job.input.known_speed = sqlite3_column_double(r, 5);
     if (sqlite3_column_type(r, 6) != SQLITE_NULL && sqlite3_column_type(r, 7) != SQLITE_NULL) {
@@ -192,26 +193,7 @@ class PassageReader {
   }
 
  private:
-  // decode_float32's samples, about 5x faster on a little-endian host (one copy and a widening
-  // the compiler vectorises, instead of a sample at a time); a blob it would refuse goes to
-  // decode_float32 itself, for its message.
-  std::string decode(const void* data, size_t bytes, Vec& out) {
-    if constexpr (std::endian::native == std::endian::little) {
-      if (bytes % 4 == 0 && bytes / 4 <= static_cast<size_t>(std::numeric_limits<int>::max())) {
-        const auto n = static_cast<Eigen::Index>(bytes / 4);
-        floats_.resize(n);
-        if (n > 0) std::memcpy(floats_.data(), data, bytes);
-        if (floats_.allFinite()) {
-          out = floats_.cast<double>();
-          return {};
-        }
-      }
-    }
-    return decode_float32(data, bytes, out);
-  }
-
   Statement read_;
-  Eigen::VectorXf floats_;
 };
 
 // Writes a computed batch's rows and the rollups of the days it touches, in one transaction.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <bit>
 #include <cstring>
 #include <limits>
 
@@ -28,6 +29,20 @@ std::string decode_float32(const void* data, size_t bytes, Vec& out) {
   }
   const size_t n = bytes / 4;
   if (n > static_cast<size_t>(std::numeric_limits<Eigen::Index>::max())) return "BLOB too large";
+  if constexpr (std::endian::native == std::endian::little) {
+    // One copy and a widening the compiler vectorises (about 5x faster than a sample at a
+    // time); a BLOB with a non-finite sample goes the slow way, for the message. The BLOB may
+    // be unaligned, hence the copy.
+    if (n <= static_cast<size_t>(std::numeric_limits<int>::max())) {
+      thread_local Eigen::VectorXf floats;
+      floats.resize(static_cast<Eigen::Index>(n));
+      if (n > 0) std::memcpy(floats.data(), data, bytes);
+      if (floats.allFinite()) {
+        out = floats.cast<double>();
+        return {};
+      }
+    }
+  }
   out.resize(static_cast<Eigen::Index>(n));
   const auto* bytes_in = static_cast<const unsigned char*>(data);
   for (size_t i = 0; i < n; ++i) {
