@@ -37,7 +37,7 @@ X2_POWER_CAR, X2_POWER_TO_COACH, X2_WITHIN_CAR, X2_BETWEEN_CARS = 8.975, 8.0125,
 LAYOUT_TOLERANCE, END_CLEARANCE = 0.07, 9.0
 # core/monitor/motion_reconstruction.*
 MIN_REST_GAP, REST_HALF, END_REST_DISTANCE, END_REST_SPACING, FLAT_HALF = 12.0, 0.5, 9.0, 4.0, 4.0
-MIN_HP, MAX_HP, GRID, INTEGRATION_ORDER, FLAT_WEIGHT, OPT_RATE = 0.1, 2.0, 7, 4, 3.0, 125.0
+MIN_HP, MAX_HP, GRID, GOLDEN_STEPS, INTEGRATION_ORDER, FLAT_WEIGHT, OPT_RATE = 0.1, 2.0, 10, 6, 4, 3.0, 125.0
 SEARCH_PADDING = 8.0  # time constants of padding while searching f_hp (the final integration: 20)
 MARGIN_TIME_CONSTANTS = 50.0  # indicator.hpp: window + margin processed for C and the peaks
 # core/monitor/indicator.hpp, passage_metrics.hpp, saturation.hpp
@@ -716,22 +716,27 @@ def reconstruct_motion(accel, fs, speed, t_center):
 
     lo, hi = math.log(MIN_HP), math.log(min(MAX_HP, 0.2 * rate))
     dl = (hi - lo) / (GRID - 1)
-    grid = [evaluate(lo + k * dl) for k in range(GRID)]
-    k_best = 0
+    best, best_j = lo, math.inf
     for k in range(GRID):
-        if grid[k] < grid[k_best]:
-            k_best = k
-    x_best = lo + k_best * dl
-    f_hp, best_j = math.exp(x_best), grid[k_best]
-    k0 = min(max(k_best - 1, 0), GRID - 3)
-    left, middle, right = grid[k0], grid[k0 + 1], grid[k0 + 2]
-    curvature = left - 2 * middle + right
-    if curvature > 0 and math.isfinite(curvature):
-        vertex = lo + (k0 + 1) * dl + 0.5 * dl * (left - right) / curvature
-        x = min(max(vertex, max(lo, x_best - dl)), min(hi, x_best + dl))
-        j = evaluate(x)
+        j = evaluate(lo + k * dl)
         if j < best_j:
-            f_hp, best_j = math.exp(x), j
+            best_j, best = j, lo + k * dl
+    a, b = max(lo, best - dl), min(hi, best + dl)
+    golden = (math.sqrt(5.0) - 1) / 2
+    c, d = b - golden * (b - a), a + golden * (b - a)
+    jc, jd = evaluate(c), evaluate(d)
+    for _ in range(GOLDEN_STEPS):
+        if jc < jd:
+            b, d, jd = d, c, jc
+            c = b - golden * (b - a)
+            jc = evaluate(c)
+        else:
+            a, c, jc = c, d, jd
+            d = a + golden * (b - a)
+            jd = evaluate(d)
+    f_hp = math.exp(best)
+    if min(jc, jd) < best_j:
+        f_hp = math.exp(c if jc < jd else d)
 
     if split and f_hp <= 0.25 * SPLIT_PER_LOW_RATE * rate:
         displacement, velocity = two_rate_integrate(detrended, fs, step, INTEGRATION_ORDER, f_hp)

@@ -11,13 +11,14 @@
 namespace railcm {
 namespace {
 
-// 7 grid points (a factor 1.65 apart over 0.1-2 Hz), then one evaluation at the vertex of the
-// parabola (in log f) through the best of them and its neighbours: 8 evaluations instead of
-// method version 3's 10-point grid and 6 golden-section steps (18). The objective's minimum is
-// flat: against the synthesizer's truth (bench_reconstruction_errors, 48 noisy passages) the mean
-// displacement error went from 3.315 % to 3.208 % and the worst from 7.33 % to 7.31 %, although
-// the objective reached is a little higher (docs/method.md).
-constexpr int kGrid = 7;
+// A 10-point log grid, then 6 golden-section steps around the best point: 18 evaluations. A
+// 7-point grid and one evaluation at the vertex of the parabola through the best grid point and
+// its neighbours (8 evaluations) reconstructs as well against the synthesizer's truth, but its
+// cut-off moves more from one recording to a similar one, which roughens the calibration's
+// objective (docs/calibration.md): on the calibration fixture it recovered 2 of 6 crossings
+// against 4 of 6 with this search, 3 with a 7-point grid and 4 golden steps (docs/method.md).
+constexpr int kGrid = 10;
+constexpr int kGoldenSteps = 6;
 constexpr int kIntegrationOrder = 4;
 // The flat stretch reaches ±4 m of the 24.95 m between two mid-car points, and so sees about a
 // third of the bend that the high-pass leaves under the bogies at ±8.85 m (for a bend shaped
@@ -255,25 +256,24 @@ Status reconstruct_motion(ConstVecRef accel, double fs, double speed, const std:
     return s.ok() ? objective(u, coarse_layout, rate) : HUGE_VAL;
   };
   const double dl = (hi - lo) / (kGrid - 1);
-  double grid[kGrid];
-  int k_best = 0;
+  double best = lo, best_j = HUGE_VAL;
   for (int k = 0; k < kGrid; ++k) {
-    grid[k] = evaluate(lo + k * dl);
-    if (grid[k] < grid[k_best]) k_best = k;
+    const double j = evaluate(lo + k * dl);
+    if (j < best_j) best_j = j, best = lo + k * dl;
   }
-  const double x_best = lo + k_best * dl;
-  out.f_highpass = std::exp(x_best), out.objective = grid[k_best];
-  // The parabola through three neighbouring grid points centred on the best (the three nearest
-  // it at an end of the grid); its vertex is evaluated, kept within one grid step of the best.
-  const int k0 = std::clamp(k_best - 1, 0, kGrid - 3);
-  const double left = grid[k0], middle = grid[k0 + 1], right = grid[k0 + 2];
-  const double curvature = left - 2 * middle + right;
-  if (curvature > 0 && std::isfinite(curvature)) {
-    const double vertex = lo + (k0 + 1) * dl + 0.5 * dl * (left - right) / curvature;
-    const double x = std::clamp(vertex, std::max(lo, x_best - dl), std::min(hi, x_best + dl));
-    const double j = evaluate(x);
-    if (j < out.objective) out.f_highpass = std::exp(x), out.objective = j;
+  double a = std::max(lo, best - dl), b = std::min(hi, best + dl);
+  const double golden = (std::sqrt(5.0) - 1) / 2;
+  double c = b - golden * (b - a), d = a + golden * (b - a);
+  double jc = evaluate(c), jd = evaluate(d);
+  for (int it = 0; it < kGoldenSteps; ++it) {
+    if (jc < jd) {
+      b = d, d = c, jd = jc, c = b - golden * (b - a), jc = evaluate(c);
+    } else {
+      a = c, c = d, jc = jd, d = a + golden * (b - a), jd = evaluate(d);
+    }
   }
+  out.f_highpass = std::exp(best), out.objective = best_j;
+  if (std::min(jc, jd) < best_j) out.f_highpass = std::exp(jc < jd ? c : d), out.objective = std::min(jc, jd);
 
   // The integrals at the chosen cut-off: in two bands (two_rate_integrate.hpp), or in one
   // transform when the rate is too low to split or the cut-off too high for the split.

@@ -19,8 +19,8 @@
 //    (b) the RMS deviation from a straight line of the baseline-corrected displacement over
 //        ±kFlatHalfWidth around each mid-car point, weighted 3 (it sees about a third of the
 //        bend under the bogies),
-//    both in metres; minimised over kMinHighpass..kMaxHighpass on a log grid of 7, then at the
-//    vertex of the parabola through the best grid point and its neighbours, on the record's part below 10 Hz kept at kOptimisationRate (the low band of the
+//    both in metres; minimised over kMinHighpass..kMaxHighpass on a log grid, then by golden
+//    section, on the record's part below 10 Hz kept at kOptimisationRate (the low band of the
 //    final integration, core/signal/two_rate_integrate.hpp), its integrations padded by fewer
 //    time constants (kSearchPadding) than the final one.
 // 5. The final integrals are taken in two bands, the slow one at the low rate with the full
