@@ -29,21 +29,23 @@ std::string decode_float32(const void* data, size_t bytes, Vec& out) {
   }
   const size_t n = bytes / 4;
   if (n > static_cast<size_t>(std::numeric_limits<Eigen::Index>::max())) return "BLOB too large";
-  if constexpr (std::endian::native == std::endian::little) {
-    // One copy and a widening the compiler vectorises (about 5x faster than a sample at a
-    // time); a BLOB with a non-finite sample goes the slow way, for the message. The BLOB may
-    // be unaligned, hence the copy.
-    if (n <= static_cast<size_t>(std::numeric_limits<int>::max())) {
-      thread_local Eigen::VectorXf floats;
-      floats.resize(static_cast<Eigen::Index>(n));
-      if (n > 0) std::memcpy(floats.data(), data, bytes);
-      if (floats.allFinite()) {
-        out = floats.cast<double>();
-        return {};
-      }
-    }
-  }
   out.resize(static_cast<Eigen::Index>(n));
+  if constexpr (std::endian::native == std::endian::little) {
+    // Chunks copied out (the BLOB may be unaligned) and widened in a loop the compiler
+    // vectorises: about 5x faster than a sample at a time. A chunk with a non-finite sample
+    // sends the whole BLOB the slow way below, for its message.
+    constexpr size_t kChunk = 1024;
+    float chunk[kChunk];
+    bool finite = true;
+    for (size_t i0 = 0; i0 < n && finite; i0 += kChunk) {
+      const size_t m = std::min(kChunk, n - i0);
+      std::memcpy(chunk, static_cast<const unsigned char*>(data) + 4 * i0, 4 * m);
+      const Eigen::Map<const Eigen::VectorXf> samples(chunk, static_cast<Eigen::Index>(m));
+      finite = samples.allFinite();
+      if (finite) out.segment(static_cast<Eigen::Index>(i0), static_cast<Eigen::Index>(m)) = samples.cast<double>();
+    }
+    if (finite) return {};
+  }
   const auto* bytes_in = static_cast<const unsigned char*>(data);
   for (size_t i = 0; i < n; ++i) {
     // Little-endian by definition of the format, whatever the host.
