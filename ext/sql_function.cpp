@@ -31,9 +31,9 @@ std::string decode_float32(const void* data, size_t bytes, Vec& out) {
   if (n > static_cast<size_t>(std::numeric_limits<Eigen::Index>::max())) return "BLOB too large";
   out.resize(static_cast<Eigen::Index>(n));
   if constexpr (std::endian::native == std::endian::little) {
-    // Chunks copied out (the BLOB may be unaligned) and widened in a loop the compiler
-    // vectorises: about 5x faster than a sample at a time. A chunk with a non-finite sample
-    // sends the whole BLOB the slow way below, for its message.
+    // Chunks copied out (the BLOB may be unaligned) and widened in loops the compiler
+    // vectorises, instead of a sample at a time. A chunk with a non-finite sample sends the
+    // whole BLOB the slow way below, for its message.
     constexpr size_t kChunk = 1024;
     float chunk[kChunk];
     bool finite = true;
