@@ -20,8 +20,10 @@ constexpr double kBaseDepth = 0.0003;   // m, uniform wear added to every tread-
 }  // namespace
 
 double tread_wear(double y, double cone_change) {
-  const double window = rise(y, -0.038, -0.028) * (1.0 - rise(y, 0.058, 0.068));
-  // 0.055 m bounds |y - centre| over the window, so the linear part never adds material.
+  // Faded onto the flange root only: the removal runs on to the field-side face, since a raised,
+  // unworn field edge (a false flange) is what makes a profile hollow-worn, not regularly worn.
+  const double window = rise(y, -0.038, -0.028);
+  // 0.055 m bounds |y - centre| up to the face (+0.065 m), so the linear part never adds material.
   const double depth = kBaseDepth + std::abs(cone_change) * 0.055;
   // Removing more at the field side (larger y) raises z(-25) - z(55): phi grows by cone_change.
   return window * (depth + cone_change * (y - kTreadCentre));

@@ -27,8 +27,8 @@ struct NamedWheelProfile {
 
 // Tread wear (radius loss, m, >= 0) that changes phi by exactly `cone_change` rad: linear in y
 // across the tread (so z(-25 mm) - z(+55 mm) changes by cone_change * 0.080 m) plus a uniform
-// depth that keeps the removal non-negative, faded out with raised-cosine (C1) tapers onto the
-// flange root (-38..-28 mm) and the field-side chamfer (58..68 mm).
+// depth that keeps the removal non-negative, faded out with a raised-cosine (C1) taper onto the
+// flange root (-38..-28 mm) and running on to the field-side face (no false flange).
 double tread_wear(double y, double cone_change);
 
 // Hollow wear (m, >= 0): a raised-cosine groove of `depth` centred on the taping line (where the
