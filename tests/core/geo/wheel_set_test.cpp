@@ -95,6 +95,23 @@ TEST_F(WheelSetTest, HollowWornTreadsAreConcave) {
   }
 }
 
+// Regularly worn treads keep no raised field-side edge: a false flange is what makes a profile
+// hollow-worn (docs/geometry.md, "The worn wheels' field-side edge"). From the outer cone
+// reference point (+55 mm) to the field-side face z never rises above its lowest value so far.
+// (Nearer the taping line the flattest treads do rise a little: S1002's own slight concavity.)
+TEST_F(WheelSetTest, RegularlyWornTreadsHaveNoFalseFlange) {
+  for (int k = 1; k <= 15; ++k) {
+    const WheelProfile& p = set_[k].profile;
+    double z_min = 1e9, rise = 0.0, at = 0.0;
+    for (size_t i = 0; i < p.y.size(); ++i) {
+      if (p.y[i] < kConeFieldY - 1e-12) continue;
+      z_min = std::min(z_min, p.z[i]);
+      if (p.z[i] - z_min > rise) rise = p.z[i] - z_min, at = p.y[i];
+    }
+    EXPECT_LE(rise, 1e-9) << set_[k].id << " rises " << rise << " m towards the field side, at y = " << at << " m";
+  }
+}
+
 TEST(WheelSet, Deterministic) {
   std::vector<NamedWheelProfile> a, b;
   ASSERT_TRUE(make_wheel_set(2e-4, a).ok());
