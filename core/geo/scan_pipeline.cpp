@@ -715,20 +715,42 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
   }
   prof.split_y.resize(size_t(stations));
   out.station_coverage.resize(size_t(stations));
+  // Each profile's lateral extent with data; -1 for a profile with none.
+  std::vector<int> data_first(size_t(stations), -1), data_last(size_t(stations), -1);
+  for (int s = 0; s < stations; ++s) {
+    const float* row = &prof.z[size_t(s) * size_t(ny_grid)];
+    for (int j = 0; j < ny_grid; ++j)
+      if (!std::isnan(row[j])) {
+        if (data_first[size_t(s)] < 0) data_first[size_t(s)] = j;
+        data_last[size_t(s)] = j;
+      }
+  }
+  // The scanned surface's extent at a station: its own, widened to the median extent of the
+  // profiles within kCoverageWindow stations, so that a hole reaching a profile's end (or a
+  // profile with no data at all) counts as missing. The rails' edges move smoothly with x
+  // (the flare is a straight line), and the median over a symmetric window follows a straight
+  // line; the generator's holes are at most 60 mm long, shorter than the window's half.
+  constexpr int kCoverageWindow = 10;
+  std::vector<int> near_first, near_last;
   long long covered = 0, expected = 0;
   for (int s = 0; s < stations; ++s) {
     const double xs = prof.x[size_t(s)];
     const double split = xs >= 0.0 ? sa + sb * xs : kNaN;
     prof.split_y[size_t(s)] = split;
     const float* row = &prof.z[size_t(s) * size_t(ny_grid)];
-    int first = -1, last = -1;
-    for (int j = 0; j < ny_grid; ++j)
-      if (!std::isnan(row[j])) {
-        if (first < 0) first = j;
-        last = j;
-      }
+    near_first.clear(), near_last.clear();
+    for (int t = std::max(0, s - kCoverageWindow); t <= std::min(stations - 1, s + kCoverageWindow); ++t)
+      if (data_first[size_t(t)] >= 0) near_first.push_back(data_first[size_t(t)]), near_last.push_back(data_last[size_t(t)]);
+    int from = data_first[size_t(s)], to = data_last[size_t(s)];
+    if (!near_first.empty()) {
+      const auto mid = near_first.size() / 2;
+      std::nth_element(near_first.begin(), near_first.begin() + std::ptrdiff_t(mid), near_first.end());
+      std::nth_element(near_last.begin(), near_last.begin() + std::ptrdiff_t(mid), near_last.end());
+      from = from >= 0 ? std::min(from, near_first[mid]) : near_first[mid];
+      to = std::max(to, near_last[mid]);
+    }
     long long have = 0, span = 0;
-    if (first >= 0) {
+    if (from >= 0) {
       // The flangeway (the gap around the split) is not running surface.
       int g0 = ny_grid, g1 = -1;
       if (std::isfinite(split)) {
@@ -740,7 +762,7 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
           while (g1 < ny_grid - 1 && std::isnan(row[g1 + 1])) ++g1;
         }
       }
-      for (int j = first; j <= last; ++j) {
+      for (int j = from; j <= to; ++j) {
         if (j >= g0 && j <= g1) continue;
         ++span;
         have += !std::isnan(row[j]);

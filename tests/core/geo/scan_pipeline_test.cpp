@@ -45,7 +45,7 @@ Comparison compare(const CrossingGeometry& g, const CrossingProfiles& p) {
   return c;
 }
 
-void run(const std::string& id, double x_end, double rms_limit, bool check_coverage = true) {
+void run(const std::string& id, double x_end, double rms_limit) {
   geofix::FixtureCrossing f;
   ASSERT_TRUE(geofix::find_fixture_crossing(id, f).ok());
   if (x_end > 0) f.scan.x_end = x_end;  // a shorter scan keeps the sanitizer run short
@@ -62,12 +62,12 @@ void run(const std::string& id, double x_end, double rms_limit, bool check_cover
               1e3 * c.max_abs, c.samples, c.off_surface);
   EXPECT_LT(c.rms, rms_limit) << "profiles vs generator surface, m";
   EXPECT_LT(double(c.off_surface), 1e-3 * double(c.samples)) << "profile samples where there is no surface";
-  // Holes stay holes: the coverage reported is what the generator left uncovered.
-  // (Within 3 %: holes that reach the end of a profile are not counted, and the nearest-point
-  // grid bridges up to max_gap at every hole's rim.)
-  if (check_coverage) {
-    EXPECT_NEAR(r.coverage, 1.0 - scan.hole_fraction, 0.03);
-  }
+  // Holes stay holes: the coverage reported is what the generator left uncovered, holes that
+  // reach a profile's end included. (Within 2 %: the generator's share is over the whole scanned
+  // area, the estimate over the profiled stations, and the nearest-point grid bridges up to
+  // max_gap at every hole's rim. Counting a profile only between its own first and last samples
+  // with data read 5.3 % high on the HO 22A scan below.)
+  EXPECT_NEAR(r.coverage, 1.0 - scan.hole_fraction, 0.02);
   EXPECT_GT(r.outliers, scan.outliers * 9 / 10) << "the generated outliers are removed";
   EXPECT_LT(r.outliers, long(scan.cloud.size()) / 100) << "hardly any surface point is taken for an outlier";
   // Every profile starts where the scan does (within the 20 mm smoothing window) and ends likewise.
@@ -111,13 +111,8 @@ TEST(ScanPipeline, SeverelyDegradedMatchesTheGeneratorSurface) { run("VAD 131", 
 // top of rail (1.160 m): behind
 // the tip only the wing rail is at ToR and the lowered nose top, itself nearly a plane, covers
 // much of the scan. A trimmed fit around a height quantile took a plane between the two (15 mrad
-// of roll, 0.70 mm RMS) and the gauge corner at ToR was found over 0.1 m only. The coverage is
-// not checked here: the estimate counts a hole that reaches a profile's end as covered and reads
-// 0.978 against the generator's 0.925 on this scan (on five of the seven fixture scans it reads
-// 3.4-5.3 % high, with the trimmed fit as with this one; docs/geometry.md).
-TEST(ScanPipeline, NoseBelowTopOfRailOverTheWholeScanMatchesTheGeneratorSurface) {
-  run("HO 22A", 0.90, 0.05e-3, /*check_coverage=*/false);
-}
+// of roll, 0.70 mm RMS) and the gauge corner at ToR was found over 0.1 m only.
+TEST(ScanPipeline, NoseBelowTopOfRailOverTheWholeScanMatchesTheGeneratorSurface) { run("HO 22A", 0.90, 0.05e-3); }
 
 // The same cloud through binary PLY, ASCII PLY and XYZ gives the same points.
 TEST(ScanPipeline, PlyAndXyzRoundTrip) {
