@@ -729,7 +729,8 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
   // profiles within kCoverageWindow stations, so that a hole reaching a profile's end (or a
   // profile with no data at all) counts as missing. The rails' edges move smoothly with x
   // (the flare is a straight line), and the median over a symmetric window follows a straight
-  // line; the generator's holes are at most 60 mm long, shorter than the window's half.
+  // line; a hole reaching fewer than half of the window's profiles (under about 0.1 m long)
+  // does not move the median.
   constexpr int kCoverageWindow = 10;
   std::vector<int> near_first, near_last;
   long long covered = 0, expected = 0;
