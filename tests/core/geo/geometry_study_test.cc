@@ -297,14 +297,13 @@ TEST(GeometryStudy, NoseRampCrestBeyondTheTransitionsHardlyMovesQmax) {
 }
 
 // NOT MET with these fixtures (docs/geometry.md, "Against the Must show"): the VAD 131-like
-// panel's dip angles are 8-13 mrad instead of 17.5-28 mrad (with the first sessions' nose ramp
+// panel's dip angles are 10-13 mrad instead of 17.5-28 mrad (with the first sessions' nose ramp
 // they were 11-17; the landing-zone batters studied then, degraded_crossings.md, are not in the
-// fixtures), and early and late transitions do not both give higher Q_max than mid ones
-// (Figure 14a): the mean Q_max of the earliest 10 % of the 133 transitions is 158.4 kN, below the
-// middle half's 190.0 kN (the earliest are the high-cone wheels WORN12..WORN15, carried on the
-// wing rail by their profile's field-side edge until the nose meets them, with small dips),
-// that of the latest 10 % 190.7 kN, above it by 0.4 %. Kept as a disabled test so that the gaps
-// are explicit: run it with --gtest_also_run_disabled_tests.
+// fixtures), and early and late transitions do not give higher Q_max than mid ones (Figure 14a):
+// the mean Q_max of the earliest 10 % of the 133 transitions is 193.4 kN and that of the latest
+// 10 % 188.8 kN, both below the middle half's 196.4 kN (sixth session, worn wheels without a
+// raised field-side edge; before, 158.4 / 190.0 / 190.7 kN). Kept as a disabled test so that the
+// gaps are explicit: run it with --gtest_also_run_disabled_tests.
 TEST(GeometryStudy, DISABLED_NotMetVad131BandAndFigure14a) {
   const Figures f = figures(false);
   EXPECT_GE(f.dip_min.at("VAD 131"), 17.5e-3);
