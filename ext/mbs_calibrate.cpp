@@ -6,6 +6,7 @@
 // its whole trace in calibration_trace; the lowest objective becomes the crossing's chosen
 // calibration. The simulations run on all cores; progress (simulations done) goes to the
 // request row when working for one. SQLITE_DIRECTONLY.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -332,7 +333,7 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
   long long done = 0;
   long long total = 1;  // the nominal evaluation
   if (o.method != "optimiser") total += static_cast<long long>(estimated_grid_total(space, grid_options));
-  if (o.method != "grid") total += 5 + 35 * optimiser_options.screening_iterations + 7 * optimiser_options.keep * optimiser_options.max_iterations;
+  if (o.method != "grid") total += 5 + 35 * optimiser_options.screening_iterations + 7 * std::max(optimiser_options.keep, optimiser_options.keep_max) * optimiser_options.max_iterations;
   bool stopped = false;
   auto progress = [&](long long more) {
     done += more;
