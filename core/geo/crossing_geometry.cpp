@@ -67,6 +67,7 @@ Status CrossingGeometry::validate() const {
   RAILCM_RETURN_IF_ERROR(positive("nose_wear_half_length", nose_wear_half_length));
   RAILCM_RETURN_IF_ERROR(positive("nose_batter_half_length", nose_batter_half_length));
   RAILCM_RETURN_IF_ERROR(positive("wing_wear_half_length", wing_wear_half_length));
+  RAILCM_RETURN_IF_ERROR(positive("wing_batter_half_length", wing_batter_half_length));
   RAILCM_RETURN_IF_ERROR(positive("dip_half_length", dip_half_length));
   RAILCM_RETURN_IF_ERROR(positive("waviness_wavelength", waviness_wavelength));
   if (!(nose_full_width > nose_tip_width))
@@ -74,6 +75,7 @@ Status CrossingGeometry::validate() const {
                          fmt_num(nose_tip_width) + " m");
   if (!std::isfinite(gauge_line_y) || !std::isfinite(nose_wear_depth) ||
       !std::isfinite(nose_batter_depth) || !std::isfinite(nose_batter_centre) || !std::isfinite(wing_wear_depth) ||
+      !std::isfinite(wing_batter_depth) || !std::isfinite(wing_batter_centre) ||
       !std::isfinite(dip_depth) || !std::isfinite(waviness_amplitude) || !std::isfinite(nose_wear_centre) ||
       !std::isfinite(wing_wear_centre) || !std::isfinite(dip_centre) || !std::isfinite(waviness_start) ||
       !std::isfinite(waviness_end))
@@ -104,7 +106,8 @@ double crossing_height(const CrossingGeometry& g, double x, double y, RailPart& 
   const double edge = x <= g.knuckle_x() ? g.gauge_line_y : g.gauge_line_y + nose_width(g, x) + g.flangeway;
   const double u = y - edge;
   if (u >= 0.0 && u <= g.head_width) {
-    const double top = -g.wing_wear_depth * raised_cosine(x, g.wing_wear_centre, g.wing_wear_half_length);
+    const double top = -g.wing_wear_depth * raised_cosine(x, g.wing_wear_centre, g.wing_wear_half_length) -
+                       g.wing_batter_depth * raised_cosine(x, g.wing_batter_centre, g.wing_batter_half_length);
     const double h = top - corner_drop(u, g.corner_radius) + common;
     if (!(h <= best)) {
       best = h;

@@ -47,6 +47,9 @@ struct CrossingGeometry {
   double wing_wear_depth = 0.0;       // m, lowering of the wing rail top
   double wing_wear_centre = 0.0;
   double wing_wear_half_length = 0.4;
+  double wing_batter_depth = 0.0;     // m, local lowering of the wing rail top where wheels run off it
+  double wing_batter_centre = 0.6;    // m
+  double wing_batter_half_length = 0.2;
   double dip_depth = 0.0;             // m, settlement of both rails
   double dip_centre = 0.2;
   double dip_half_length = 1.0;

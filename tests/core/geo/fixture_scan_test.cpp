@@ -3,6 +3,7 @@
 // degraded panels ranked as in the paper, with the severities of fixtures/crossings.csv.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -10,6 +11,7 @@
 #include <string>
 
 #include "core/geo/crossing_profiles.hpp"
+#include "fixtures/geometry/design_kinematics.hpp"
 #include "fixtures/geometry/fixture_crossings.hpp"
 #include "fixtures/geometry/scan_generator.hpp"
 
@@ -131,11 +133,51 @@ TEST(FixtureScan, SevenCrossingsRankedAsInThePaper) {
   EXPECT_NEAR(difference["HO 22A"], 1e-3 * (ramp + corner_nose - corner_wing + wear), 2e-9);
 }
 
+// The smooth state of severity s, without the late stage (what the second and third sessions'
+// batter studies were added to).
+geo::CrossingGeometry smooth_state(double severity) {
+  geo::CrossingGeometry g = degraded_geometry(severity);
+  g.nose_batter_depth = 0;
+  g.wing_batter_depth = 0;
+  return g;
+}
+
+// The late stage (degraded_crossings.md, "The late stage"): only the panel past s = 0.5 carries it
+// (VAD 131 in full), a study batter replaces it, and the nose and wing rail are lower by its two
+// raised cosines where they are written to be.
+TEST(FixtureScan, LateStageOnlyOnTheSeverelyDegradedPanel) {
+  EXPECT_EQ(late_stage_weight(0.0), 0.0);
+  EXPECT_EQ(late_stage_weight(0.5), 0.0);
+  EXPECT_DOUBLE_EQ(late_stage_weight(0.75), 0.5);
+  EXPECT_EQ(late_stage_weight(1.0), 1.0);
+  for (const FixtureCrossing& c : fixture_crossings()) {
+    const double expected = c.id == "VAD 131" ? 1.0 : 0.0;
+    EXPECT_EQ(c.geometry.nose_batter_depth, expected * kLateNoseBatterAtFull) << c.id;
+    EXPECT_EQ(c.geometry.wing_batter_depth, expected * kLateWingBatterAtFull) << c.id;
+  }
+  EXPECT_EQ(degraded_geometry(1.0, LandingZoneBatter::kAsBuilt).wing_batter_depth, 0.0);
+  const geo::CrossingGeometry late = degraded_geometry(1.0), smooth = smooth_state(1.0);
+  // Nose (y = -25 mm) at the nose batter's centre, wing rail (y = +55 mm) at the wing batter's:
+  // each lowers its rail by its full depth there, plus the other's raised cosine at that x.
+  auto rc = [](double x, double c, double l) { return std::abs(x - c) < l ? 0.5 * (1 + std::cos(M_PI * (x - c) / l)) : 0.0; };
+  for (const double x : {kLateNoseBatterCentre, kLateWingBatterCentre}) {
+    geo::CrossingProfiles p;
+    double d_late = 0, d_smooth = 0;
+    ASSERT_TRUE(geo::sample_crossing_profiles(late, x - 0.05, x + 0.05, 0.01, -0.08, 0.08, 1e-4, p).ok());
+    ASSERT_TRUE(geo::nose_wing_height_difference(p, x, -0.025, 0.055, d_late).ok());
+    ASSERT_TRUE(geo::sample_crossing_profiles(smooth, x - 0.05, x + 0.05, 0.01, -0.08, 0.08, 1e-4, p).ok());
+    ASSERT_TRUE(geo::nose_wing_height_difference(p, x, -0.025, 0.055, d_smooth).ok());
+    const double expected = kLateNoseBatterAtFull * rc(x, kLateNoseBatterCentre, kLateNoseBatterHalfLength) -
+                            kLateWingBatterAtFull * rc(x, kLateWingBatterCentre, kLateWingBatterHalfLength);
+    EXPECT_NEAR(d_late - d_smooth, expected, 1e-7) << "x = " << x;  // z stored as float32
+  }
+}
+
 // The landing-zone batter studied for VAD 131 (degraded_crossings.md) is not in the fixtures, and
-// where asked for it leaves the paper's datum (the nose-wing difference at 500 mm) unchanged.
+// where asked for it leaves the paper's datum (the nose-wing difference at 500 mm) of the smooth
+// state unchanged.
 TEST(FixtureScan, LandingZoneBatterOnlyWhenAskedAndZeroAt500mm) {
-  for (const FixtureCrossing& c : fixture_crossings()) EXPECT_EQ(c.geometry.nose_batter_depth, 0.0) << c.id;
-  const geo::CrossingGeometry with = degraded_geometry(1.0, LandingZoneBatter::kAsBuilt), without = degraded_geometry(1.0);
+  const geo::CrossingGeometry with = degraded_geometry(1.0, LandingZoneBatter::kAsBuilt), without = smooth_state(1.0);
   EXPECT_EQ(with.nose_batter_depth, kNoseBatterAtFull);
   EXPECT_EQ(degraded_geometry(0.5, LandingZoneBatter::kAsBuilt).nose_batter_depth, 0.5 * kNoseBatterAtFull);
   double d_with = 0, d_without = 0;
@@ -162,7 +204,7 @@ TEST(FixtureScan, LandingZoneBatterOnlyWhenAskedAndZeroAt500mm) {
 TEST(FixtureScan, WornPanelBatterOnlyWhenAskedOverItsWrittenZone) {
   EXPECT_DOUBLE_EQ(kWornZoneBatterCentre - kWornZoneBatterHalfLength, 0.228);
   EXPECT_DOUBLE_EQ(kWornZoneBatterCentre + kWornZoneBatterHalfLength, 0.486);
-  const geo::CrossingGeometry with = degraded_geometry(1.0, LandingZoneBatter::kWornPanel), without = degraded_geometry(1.0);
+  const geo::CrossingGeometry with = degraded_geometry(1.0, LandingZoneBatter::kWornPanel), without = smooth_state(1.0);
   EXPECT_EQ(with.nose_batter_depth, kWornZoneBatterAtFull);
   EXPECT_EQ(degraded_geometry(0.5, LandingZoneBatter::kWornPanel).nose_batter_depth, 0.5 * kWornZoneBatterAtFull);
   EXPECT_EQ(degraded_geometry(1.0, LandingZoneBatter::kWornPanel).nose_batter_centre, kWornZoneBatterCentre);
@@ -177,6 +219,52 @@ TEST(FixtureScan, WornPanelBatterOnlyWhenAskedOverItsWrittenZone) {
     ASSERT_TRUE(geo::nose_wing_height_difference(p, x, -0.025, 0.055, d_without).ok());
     EXPECT_NEAR(d_with - d_without, batter, 1e-8) << "x = " << x;
   }
+}
+
+}  // namespace
+}  // namespace railcm::geofix
+
+namespace railcm::geofix {
+namespace {
+
+// The sizing of the late stage (degraded_crossings.md, fixtures/geometry/size-late-stage) holds
+// for the adopted numbers on the design surface: the datum about 4.5 mm and all 19 dips within
+// 17.5-28 mrad, also with the wing batter 0.01 m off and the nose batter 0.1 mm off; without the
+// late stage the smooth state's 10.4-13.1 mrad come back. (The band is the sizing's input; this
+// pins it, the scanned panel is checked in geometry_study_test.cc.)
+TEST(FixtureScan, LateStageSizingHoldsOnTheDesignSurface) {
+  std::vector<geo::NamedWheelProfile> wheels;
+  ASSERT_TRUE(geo::make_wheel_set(1e-4, wheels).ok());
+  FixtureCrossing vad;
+  ASSERT_TRUE(find_fixture_crossing("VAD 131", vad).ok());
+  // The datum (NaN when the kinematics fail) after checking the 19 dips against [dip_lo, dip_hi].
+  auto check = [&](const geo::CrossingGeometry& g, double dip_lo, double dip_hi, const char* label) {
+    DesignKinematics k;
+    const Status status = design_kinematics(g, wheels, k);
+    EXPECT_TRUE(status.ok()) << label << ": " << status.message();
+    EXPECT_EQ(k.wheels.size(), 19u) << label;
+    if (!status.ok() || k.wheels.empty()) return std::nan("");
+    double lo = 1, hi = -1;
+    for (const auto& w : k.wheels) {
+      lo = std::min(lo, w.dip_angle);
+      hi = std::max(hi, w.dip_angle);
+    }
+    EXPECT_GE(lo, dip_lo) << label;
+    EXPECT_LE(hi, dip_hi) << label;
+    return k.datum;
+  };
+  EXPECT_NEAR(check(vad.geometry, 17.5e-3, 28e-3, "adopted"), 4.5e-3, 0.15e-3);
+  for (const double sign : {1.0, -1.0}) {
+    geo::CrossingGeometry g = vad.geometry;
+    ASSERT_TRUE(set_degradation_knob("wing_batter_centre", kLateWingBatterCentre + 0.01 * sign, g).ok());
+    ASSERT_TRUE(set_degradation_knob("nose_batter_depth", 1e3 * kLateNoseBatterAtFull + 0.1 * sign, g).ok());
+    check(g, 17.5e-3, 28e-3, sign > 0 ? "perturbed up" : "perturbed down");
+  }
+  const geo::CrossingGeometry smooth = smooth_state(1.0);
+  check(smooth, 10.0e-3, 13.5e-3, "without the late stage");
+  geo::CrossingGeometry g = vad.geometry;
+  EXPECT_FALSE(set_degradation_knob("no_such_knob", 1.0, g).ok());
+  EXPECT_FALSE(set_degradation_knob("wing_batter_half_length", -0.1, g).ok());
 }
 
 }  // namespace

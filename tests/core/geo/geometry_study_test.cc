@@ -233,6 +233,12 @@ TEST(GeometryStudy, QmaxRisesWithDipAngleOverAllAndOnTheNominalCrossing) {
     EXPECT_GE(f.dip_min.at(id), 5e-3) << id;
     EXPECT_LE(f.dip_max.at(id), 17e-3) << id;
   }
+  // 17.5..28 mrad on the VAD 131-like panel as scanned. Its late stage was sized to this band on
+  // the design surface (degraded_crossings.md, "The late stage"), so what this checks is that the
+  // scanner-like cloud and the scan pipeline (rotation, noise, outliers, holes, smoothing) keep
+  // the design's kinematics; the simulator's Q_max there was not part of the sizing.
+  EXPECT_GE(f.dip_min.at("VAD 131"), 17.5e-3);
+  EXPECT_LE(f.dip_max.at("VAD 131"), 28e-3);
 }
 
 // The nose ramp's end (the "crest", where the linear nose top meets the flat top of rail) and the
@@ -296,18 +302,14 @@ TEST(GeometryStudy, NoseRampCrestBeyondTheTransitionsHardlyMovesQmax) {
     }
 }
 
-// NOT MET with these fixtures (docs/geometry.md, "Against the Must show"): the VAD 131-like
-// panel's dip angles are 10-13 mrad instead of 17.5-28 mrad (with the first sessions' nose ramp
-// they were 11-17; the landing-zone batters studied then, degraded_crossings.md, are not in the
-// fixtures), and early and late transitions do not give higher Q_max than mid ones (Figure 14a):
-// the mean Q_max of the earliest 10 % of the 133 transitions is 193.4 kN and that of the latest
-// 10 % 188.8 kN, both below the middle half's 196.4 kN (sixth session, worn wheels without a
-// raised field-side edge; before, 158.4 / 190.0 / 190.7 kN). Kept as a disabled test so that the
-// gaps are explicit: run it with --gtest_also_run_disabled_tests.
-TEST(GeometryStudy, DISABLED_NotMetVad131BandAndFigure14a) {
+// NOT MET with these fixtures (docs/geometry.md, "Against the Must show"): early and late
+// transitions do not give higher Q_max than mid ones (Figure 14a). Eighth session (VAD 131's late
+// stage): the mean Q_max of the earliest 10 % of the 133 transitions is 193.4 kN and that of the
+// latest 10 % 182.5 kN, both below the middle half's 229.9 kN, which now holds most of VAD 131's
+// runs (its transitions 0.43-0.58 m; sixth session 193.4 / 196.4 / 188.8 kN). Kept as a disabled
+// test so that the gap is explicit: run it with --gtest_also_run_disabled_tests.
+TEST(GeometryStudy, DISABLED_NotMetFigure14a) {
   const Figures f = figures(false);
-  EXPECT_GE(f.dip_min.at("VAD 131"), 17.5e-3);
-  EXPECT_LE(f.dip_max.at("VAD 131"), 28e-3);
   EXPECT_GT(f.early, f.mid) << "earliest 10 % of transitions against the middle half";
   EXPECT_GT(f.late, f.mid) << "latest 10 % of transitions against the middle half";
 }
