@@ -29,15 +29,13 @@ double tread_wear(double y, double cone_change) {
   return window * (depth + cone_change * (y - kTreadCentre));
 }
 
-double hollow_wear(double y, double depth) {
-  // Centred on the taping line, where a wheel runs on plain track: that is where hollow wear grows.
-  const double half_width = 0.040;
-  const double u = y / half_width;
+double hollow_wear(double y, double depth, double centre, double half_width) {
+  const double u = (y - centre) / half_width;
   if (std::abs(u) >= 1.0) return 0.0;
   return depth * 0.5 * (1.0 + std::cos(std::numbers::pi * u));
 }
 
-Status make_wheel_set(double spacing, std::vector<NamedWheelProfile>& out) {
+Status make_wheel_set(double spacing, std::vector<NamedWheelProfile>& out, const HollowGrooves& hollow) {
   WheelProfile s1002;
   RAILCM_RETURN_IF_ERROR(make_s1002(spacing, s1002));
   double phi0 = 0.0;
@@ -52,9 +50,9 @@ Status make_wheel_set(double spacing, std::vector<NamedWheelProfile>& out) {
     out.push_back({id, WheelKind::kWorn, worn_profile(s1002, [change](double y) { return tread_wear(y, change); })});
   }
   for (int k = 0; k < 3; ++k) {
-    const double depth = kHollowDepths[k];
+    const double depth = hollow.depth[k], centre = hollow.centre, half = hollow.half_width;
     out.push_back({"HOLLOW" + std::to_string(k + 1), WheelKind::kHollow,
-                   worn_profile(s1002, [depth](double y) { return hollow_wear(y, depth); })});
+                   worn_profile(s1002, [=](double y) { return hollow_wear(y, depth, centre, half); })});
   }
   return Status::Ok();
 }

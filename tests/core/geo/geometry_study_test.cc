@@ -74,8 +74,19 @@ const std::vector<Case>& study() {
   static bool done = false;
   if (done) return cases;
   done = true;
+  // "d1,d2,d3,centre,half_width" in mm: other hollow grooves than the stored set's, for studies
+  // of hollow wear (docs/geometry.md, "Hollow grooves and the late side of Figure 14a"); the
+  // Must-show assertions are about the stored set.
+  HollowGrooves hollow;
+  const std::string hollow_env = env("RAILCM_GEO_STUDY_HOLLOW", "");
+  if (!hollow_env.empty()) {
+    double mm[5];
+    EXPECT_EQ(std::sscanf(hollow_env.c_str(), "%lf,%lf,%lf,%lf,%lf", &mm[0], &mm[1], &mm[2], &mm[3], &mm[4]), 5)
+        << "RAILCM_GEO_STUDY_HOLLOW=" << hollow_env << " is not d1,d2,d3,centre,half_width in mm";
+    hollow = {{1e-3 * mm[0], 1e-3 * mm[1], 1e-3 * mm[2]}, 1e-3 * mm[3], 1e-3 * mm[4]};
+  }
   std::vector<NamedWheelProfile> wheels;
-  EXPECT_TRUE(make_wheel_set(1e-4, wheels).ok());
+  EXPECT_TRUE(make_wheel_set(1e-4, wheels, hollow).ok());
   std::vector<std::pair<WheelTrajectory, sim::SimParams>> runs;
   const std::string move = env("RAILCM_GEO_STUDY_MOVE", "paper");
   // "1" (or "asbuilt"): the batter over the as-built landing zone; "worn": over the worn panel's.
@@ -83,7 +94,8 @@ const std::vector<Case>& study() {
   const geofix::LandingZoneBatter batter = batter_env == "1" || batter_env == "asbuilt" ? geofix::LandingZoneBatter::kAsBuilt
                                            : batter_env == "worn"                        ? geofix::LandingZoneBatter::kWornPanel
                                                                                          : geofix::LandingZoneBatter::kNone;
-  std::printf("study: move %s, landing-zone batter %s\n", move.c_str(), batter_env.c_str());
+  std::printf("study: move %s, landing-zone batter %s, hollow grooves %s\n", move.c_str(), batter_env.c_str(),
+              hollow_env.empty() ? "stored" : hollow_env.c_str());
   for (const auto& c : geofix::fixture_crossings()) {
     geofix::GeneratedScan scan;
     const CrossingGeometry g = batter != geofix::LandingZoneBatter::kNone ? geofix::degraded_geometry(c.severity, batter) : c.geometry;
@@ -218,6 +230,20 @@ Figures figures(bool print) {
   f.late = late;
   if (print) std::printf("mean Q_max: earliest 10 %% %.1f kN (transitions to %.3f m), middle half %.1f kN, latest 10 %% %.1f kN (from %.3f m)\n",
               1e-3 * early, sorted[tenth - 1]->transition, 1e-3 * mid, 1e-3 * late, sorted[n - tenth]->transition);
+  // The same within each crossing (printed only): its 3 earliest, its middle 7 and its 3 latest.
+  for (const auto& c : geofix::fixture_crossings()) {
+    std::vector<const Case*> own;
+    for (const Case* k : sorted)
+      if (k->crossing == c.id) own.push_back(k);
+    if (own.size() != 19 || !print) continue;
+    auto own_mean = [&](size_t from, size_t to) {
+      double s = 0;
+      for (size_t i = from; i < to; ++i) s += own[i]->q_max;
+      return 1e-3 * s / double(to - from);
+    };
+    std::printf("  %-8s mean Q_max: earliest 3 %.1f kN, middle 7 %.1f kN, latest 3 %.1f kN\n", c.id.c_str(),
+                own_mean(0, 3), own_mean(6, 13), own_mean(16, 19));
+  }
   return f;
 }
 

@@ -112,6 +112,29 @@ TEST_F(WheelSetTest, RegularlyWornTreadsHaveNoFalseFlange) {
   }
 }
 
+// The groove is a raised cosine about its centre: full depth there, half at half its half
+// width, nothing from its edges on; the stored set is the default grooves.
+TEST(WheelSet, HollowWearIsARaisedCosineAboutItsCentre) {
+  EXPECT_DOUBLE_EQ(hollow_wear(-0.010, 0.003, -0.010, 0.050), 0.003);
+  EXPECT_NEAR(hollow_wear(0.015, 0.003, -0.010, 0.050), 0.0015, 1e-15);
+  EXPECT_NEAR(hollow_wear(-0.035, 0.003, -0.010, 0.050), 0.0015, 1e-15);
+  EXPECT_EQ(hollow_wear(0.040, 0.003, -0.010, 0.050), 0.0);
+  EXPECT_EQ(hollow_wear(-0.061, 0.003, -0.010, 0.050), 0.0);
+  EXPECT_DOUBLE_EQ(hollow_wear(0.020, 0.002), 0.001);  // defaults: taping line, +-40 mm
+  std::vector<NamedWheelProfile> stored, deeper;
+  ASSERT_TRUE(make_wheel_set(2e-4, stored).ok());
+  ASSERT_TRUE(make_wheel_set(2e-4, deeper, HollowGrooves{{0.0031, 0.0035, 0.0039}, -0.010, 0.050}).ok());
+  for (int k = 0; k < 16; ++k) EXPECT_EQ(stored[k].profile.z, deeper[k].profile.z) << stored[k].id;
+  for (int k = 16; k < 19; ++k) {
+    const WheelProfile& p = stored[k].profile;
+    for (size_t i = 0; i < p.y.size(); ++i) {
+      ASSERT_NEAR(p.z[i], stored[0].profile.z[i] - hollow_wear(p.y[i], kHollowDepths[k - 16]), 1e-15) << stored[k].id;
+      ASSERT_NEAR(deeper[k].profile.z[i], stored[0].profile.z[i] - hollow_wear(p.y[i], 0.0031 + 0.0004 * (k - 16), -0.010, 0.050),
+                  1e-15) << deeper[k].id;
+    }
+  }
+}
+
 TEST(WheelSet, Deterministic) {
   std::vector<NamedWheelProfile> a, b;
   ASSERT_TRUE(make_wheel_set(2e-4, a).ok());
