@@ -333,7 +333,9 @@ TEST(GeometryStudy, NoseRampCrestBeyondTheTransitionsHardlyMovesQmax) {
 // stage): the mean Q_max of the earliest 10 % of the 133 transitions is 193.4 kN and that of the
 // latest 10 % 182.5 kN, both below the middle half's 229.9 kN, which now holds most of VAD 131's
 // runs (its transitions 0.43-0.58 m; sixth session 193.4 / 196.4 / 188.8 kN). Kept as a disabled
-// test so that the gap is explicit: run it with --gtest_also_run_disabled_tests.
+// test so that the gap is explicit: run it with --gtest_also_run_disabled_tests. Ninth session:
+// with deeper hollow grooves reaching over the flange root (RAILCM_GEO_STUDY_HOLLOW, a study not
+// adopted, docs/geometry.md) the late side holds (239.9 against 230.8 kN), the early side does not.
 TEST(GeometryStudy, DISABLED_NotMetFigure14a) {
   const Figures f = figures(false);
   EXPECT_GT(f.early, f.mid) << "earliest 10 % of transitions against the middle half";
