@@ -267,5 +267,24 @@ TEST(FixtureScan, LateStageSizingHoldsOnTheDesignSurface) {
   EXPECT_FALSE(set_degradation_knob("wing_batter_half_length", -0.1, g).ok());
 }
 
+// The hollow-groove study's spec (railcm-geometry design ... hollow=, RAILCM_GEO_STUDY_HOLLOW):
+// five numbers in mm, depths >= 0, half width > 0; a bad spec names itself and changes nothing.
+TEST(FixtureScan, HollowGroovesParseFromMillimetres) {
+  geo::HollowGrooves h;
+  ASSERT_TRUE(parse_hollow_grooves("3.1,3.5,3.9,-10,50", h).ok());
+  EXPECT_DOUBLE_EQ(h.depth[0], 3.1e-3);
+  EXPECT_DOUBLE_EQ(h.depth[2], 3.9e-3);
+  EXPECT_DOUBLE_EQ(h.centre, -10e-3);
+  EXPECT_DOUBLE_EQ(h.half_width, 50e-3);
+  for (const char* bad : {"", "3.1,3.5,3.9,-10", "3.1,3.5,3.9,-10,50,1", "3.1;3.5;3.9;-10;50", "a,3.5,3.9,-10,50",
+                          "-0.1,3.5,3.9,-10,50", "3.1,3.5,3.9,-10,0", "3.1,3.5,3.9,-10,nan"}) {
+    geo::HollowGrooves kept = h;
+    const Status s = parse_hollow_grooves(bad, kept);
+    EXPECT_FALSE(s.ok()) << "'" << bad << "'";
+    EXPECT_EQ(kept.depth[0], h.depth[0]) << "'" << bad << "'";
+  }
+  EXPECT_NE(parse_hollow_grooves("x,1,1,0,40", h).message().find("'x,1,1,0,40'"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace railcm::geofix

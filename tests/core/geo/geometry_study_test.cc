@@ -30,6 +30,7 @@
 #include "core/geo/wheel_set.hpp"
 #include "core/sim/sim_summary.hpp"
 #include "core/sim/simulator.hpp"
+#include "fixtures/geometry/design_kinematics.hpp"
 #include "fixtures/geometry/fixture_crossings.hpp"
 #include "fixtures/geometry/scan_generator.hpp"
 
@@ -80,10 +81,8 @@ const std::vector<Case>& study() {
   HollowGrooves hollow;
   const std::string hollow_env = env("RAILCM_GEO_STUDY_HOLLOW", "");
   if (!hollow_env.empty()) {
-    double mm[5];
-    EXPECT_EQ(std::sscanf(hollow_env.c_str(), "%lf,%lf,%lf,%lf,%lf", &mm[0], &mm[1], &mm[2], &mm[3], &mm[4]), 5)
-        << "RAILCM_GEO_STUDY_HOLLOW=" << hollow_env << " is not d1,d2,d3,centre,half_width in mm";
-    hollow = {{1e-3 * mm[0], 1e-3 * mm[1], 1e-3 * mm[2]}, 1e-3 * mm[3], 1e-3 * mm[4]};
+    const Status parsed = geofix::parse_hollow_grooves(hollow_env, hollow);
+    EXPECT_TRUE(parsed.ok()) << "RAILCM_GEO_STUDY_HOLLOW: " << parsed.message();
   }
   std::vector<NamedWheelProfile> wheels;
   EXPECT_TRUE(make_wheel_set(1e-4, wheels, hollow).ok());
