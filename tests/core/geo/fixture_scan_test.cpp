@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/geo/crossing_profiles.hpp"
+#include "core/geo/wheel_kinematics.hpp"
 #include "fixtures/geometry/design_kinematics.hpp"
 #include "fixtures/geometry/fixture_crossings.hpp"
 #include "fixtures/geometry/scan_generator.hpp"
@@ -284,6 +285,69 @@ TEST(FixtureScan, HollowGroovesParseFromMillimetres) {
     EXPECT_EQ(kept.depth[0], h.depth[0]) << "'" << bad << "'";
   }
   EXPECT_NE(parse_hollow_grooves("x,1,1,0,40", h).message().find("'x,1,1,0,40'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace railcm::geofix
+
+namespace railcm::geofix {
+namespace {
+
+// Least-squares slope of z over x in [x0, x1).
+double slope_over(const std::vector<double>& x, const std::vector<double>& z, double x0, double x1) {
+  double n = 0, sx = 0, sz = 0, sxx = 0, sxz = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (x[i] < x0 || x[i] >= x1 || !std::isfinite(z[i])) continue;
+    n += 1, sx += x[i], sz += z[i], sxx += x[i] * x[i], sxz += x[i] * z[i];
+  }
+  return (n * sxz - sx * sz) / (n * sxx - sx * sx);
+}
+
+// What the hollow-groove study found (docs/geometry.md, "Hollow grooves and the late side of
+// Figure 14a"), on the nominal design surface as design_kinematics samples it:
+//  - on the wing rail alone S1002 descends at its field-side cone (section A, 1:15) times the
+//    crossing angle (1:18.5): 3.604 mrad, until its field-side edge starts to roll off the
+//    diverging wing rail, from about 0.60 m on, where the descent steepens to more than twice that;
+//  - so only a wheel that lands well past 0.60 m gets a dip above the regular wheels': the stored
+//    hollow wheels land before 0.6 m with S1002's dip; the study's deeper grooves, reaching over
+//    the flange root, land past 0.65 m with larger dips than any regular wheel.
+TEST(FixtureScan, LateLandingWheelsRollOffTheWingRail) {
+  const geo::CrossingGeometry nominal;
+  geo::CrossingProfiles profiles;
+  ASSERT_TRUE(geo::sample_crossing_profiles(nominal, -1.0, 1.5, 0.01, -0.08, 0.08, 1e-4, profiles).ok());
+  geo::RunningSurface surface;
+  ASSERT_TRUE(geo::profiles_to_surface(profiles, 0.002, 10, surface, 0.15).ok());
+  geo::KinematicsOptions options;
+  options.x_begin = -0.85;
+  options.x_end = 1.35;
+  geo::WheelProfile s1002;
+  ASSERT_TRUE(geo::make_s1002(1e-4, s1002).ok());
+  geo::WheelTrajectory t;
+  ASSERT_TRUE(geo::wheel_trajectory(surface, s1002, options, t).ok());
+  const double cone_times_angle = -(1.0 / 15.0) / nominal.angle_ratio;
+  const double before = slope_over(t.x, t.z_wing, 0.40, 0.55), after = slope_over(t.x, t.z_wing, 0.62, 0.70);
+  std::printf("S1002 on the wing rail alone: %.3f mrad over 0.40-0.55 m, %.3f mrad over 0.62-0.70 m (cone x angle %.3f)\n",
+              1e3 * before, 1e3 * after, 1e3 * cone_times_angle);
+  EXPECT_NEAR(before, cone_times_angle, 0.02e-3);
+  EXPECT_LT(after, 2.0 * cone_times_angle);
+
+  std::vector<geo::NamedWheelProfile> stored, deeper;
+  ASSERT_TRUE(geo::make_wheel_set(1e-4, stored).ok());
+  ASSERT_TRUE(geo::make_wheel_set(1e-4, deeper, geo::HollowGrooves{{0.0031, 0.0035, 0.0039}, -0.010, 0.050}).ok());
+  DesignKinematics ks, kd;
+  ASSERT_TRUE(design_kinematics(nominal, stored, ks).ok());
+  ASSERT_TRUE(design_kinematics(nominal, deeper, kd).ok());
+  double regular_max = 0;
+  for (int k = 0; k < 16; ++k) regular_max = std::max(regular_max, ks.wheels[k].dip_angle);
+  for (int k = 16; k < 19; ++k) {
+    const WheelKinematics &s = ks.wheels[k], &d = kd.wheels[k];
+    std::printf("%s: stored %.3f m %.2f mrad, deeper groove %.3f m %.2f mrad (regular wheels up to %.2f mrad)\n",
+                s.wheel_id.c_str(), s.transition, 1e3 * s.dip_angle, d.transition, 1e3 * d.dip_angle, 1e3 * regular_max);
+    EXPECT_LT(s.transition, 0.60) << s.wheel_id;
+    EXPECT_NEAR(s.dip_angle, ks.wheels[0].dip_angle, 0.1e-3) << s.wheel_id << " against S1002";
+    EXPECT_GT(d.transition, 0.65) << d.wheel_id;
+    EXPECT_GT(d.dip_angle, regular_max) << d.wheel_id;
+  }
 }
 
 }  // namespace
