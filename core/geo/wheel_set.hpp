@@ -16,14 +16,16 @@ inline constexpr int kWornProfileCount = 15;
 inline constexpr double kWornPhiMin = 0.035;  // rad
 inline constexpr double kWornPhiMax = 0.085;  // rad
 inline constexpr double kHollowDepths[3] = {0.0020, 0.0025, 0.0030};  // m
+inline constexpr double kHollowCentre = 0.0;                          // m from the taping line
+inline constexpr double kHollowHalfWidth = 0.040;                     // m
 
 // The three hollow wheels' grooves: depths, and the centre and half width shared by all three.
 // The stored set uses the defaults; other grooves serve studies of hollow wear
 // (fixtures/geometry/hollow-groove-sweep, RAILCM_GEO_STUDY_HOLLOW in the geometry study).
 struct HollowGrooves {
   double depth[3] = {kHollowDepths[0], kHollowDepths[1], kHollowDepths[2]};  // m
-  double centre = 0.0;                                                     // m from the taping line
-  double half_width = 0.040;                                               // m
+  double centre = kHollowCentre;                                           // m from the taping line
+  double half_width = kHollowHalfWidth;                                    // m
 };
 
 enum class WheelKind { kNominal, kWorn, kHollow };
@@ -44,7 +46,7 @@ double tread_wear(double y, double cone_change);
 // +-half_width. The defaults (the stored set): centred on the taping line (where the wheel runs on
 // plain track), 80 mm wide (zero at -40 and +40 mm): the tread becomes concave with a false flange
 // on the field side; phi falls by 0.31*depth/0.080 m (wear at -25 mm, none at +55).
-double hollow_wear(double y, double depth, double centre = 0.0, double half_width = 0.040);
+double hollow_wear(double y, double depth, double centre = kHollowCentre, double half_width = kHollowHalfWidth);
 
 // S1002 minus `wear(y)` at every sample of `s1002`.
 template <class Wear>

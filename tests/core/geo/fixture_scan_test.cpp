@@ -11,7 +11,6 @@
 #include <string>
 
 #include "core/geo/crossing_profiles.hpp"
-#include "core/geo/wheel_kinematics.hpp"
 #include "fixtures/geometry/design_kinematics.hpp"
 #include "fixtures/geometry/fixture_crossings.hpp"
 #include "fixtures/geometry/scan_generator.hpp"
@@ -314,16 +313,12 @@ double slope_over(const std::vector<double>& x, const std::vector<double>& z, do
 TEST(FixtureScan, LateLandingWheelsRollOffTheWingRail) {
   const geo::CrossingGeometry nominal;
   geo::CrossingProfiles profiles;
-  ASSERT_TRUE(geo::sample_crossing_profiles(nominal, -1.0, 1.5, 0.01, -0.08, 0.08, 1e-4, profiles).ok());
   geo::RunningSurface surface;
-  ASSERT_TRUE(geo::profiles_to_surface(profiles, 0.002, 10, surface, 0.15).ok());
-  geo::KinematicsOptions options;
-  options.x_begin = -0.85;
-  options.x_end = 1.35;
+  ASSERT_TRUE(design_surface(nominal, profiles, surface).ok());
   geo::WheelProfile s1002;
   ASSERT_TRUE(geo::make_s1002(1e-4, s1002).ok());
   geo::WheelTrajectory t;
-  ASSERT_TRUE(geo::wheel_trajectory(surface, s1002, options, t).ok());
+  ASSERT_TRUE(geo::wheel_trajectory(surface, s1002, design_trajectory_options(), t).ok());
   const double cone_times_angle = -(1.0 / 15.0) / nominal.angle_ratio;
   const double before = slope_over(t.x, t.z_wing, 0.40, 0.55), after = slope_over(t.x, t.z_wing, 0.62, 0.70);
   std::printf("S1002 on the wing rail alone: %.3f mrad over 0.40-0.55 m, %.3f mrad over 0.62-0.70 m (cone x angle %.3f)\n",
