@@ -29,9 +29,6 @@ inline constexpr double kX2WithinCar = 17.7;
 inline constexpr double kX2BetweenCars = 7.25;
 inline constexpr double kX2CarLength = 24.95;
 
-// Relative tolerance on a bogie-centre distance matched to the nearest X2 distance (the speed
-// search; 7.25 and 8.0125 m are 10 % apart).
-inline constexpr double kLayoutTolerance = 0.07;
 // Relative tolerance when the position in the set says which distance a gap must be (speed error
 // plus detection scatter: a violent impact can pull a detected centre by half a metre).
 inline constexpr double kRecognitionTolerance = 0.10;
