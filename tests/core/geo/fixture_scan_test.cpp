@@ -221,11 +221,6 @@ TEST(FixtureScan, WornPanelBatterOnlyWhenAskedOverItsWrittenZone) {
   }
 }
 
-}  // namespace
-}  // namespace railcm::geofix
-
-namespace railcm::geofix {
-namespace {
 
 // The sizing of the late stage (degraded_crossings.md, fixtures/geometry/size-late-stage) holds
 // for the adopted numbers on the design surface: the datum about 4.5 mm and all 19 dips within
@@ -286,11 +281,6 @@ TEST(FixtureScan, HollowGroovesParseFromMillimetres) {
   EXPECT_NE(parse_hollow_grooves("x,1,1,0,40", h).message().find("'x,1,1,0,40'"), std::string::npos);
 }
 
-}  // namespace
-}  // namespace railcm::geofix
-
-namespace railcm::geofix {
-namespace {
 
 // Least-squares slope of z over x in [x0, x1).
 double slope_over(const std::vector<double>& x, const std::vector<double>& z, double x0, double x1) {
