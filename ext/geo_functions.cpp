@@ -135,10 +135,12 @@ void geo_import_scan(Call& call) {
         if (*text == "m") scale = 1.0;
         else if (*text == "mm") scale = 1e-3;
         else call.fail_arg(3, "options_json", "\"unit\" must be 'm' or 'mm', found '" + *text + "'");
-      } else if (m.key == "outlier_radius" && number && *number > 0) {
-        options.outlier_radius = *number;
-      } else if (m.key == "max_gap" && number && *number > 0) {
-        options.max_gap = *number;
+      } else if ((m.key == "outlier_radius" || m.key == "max_gap") && number) {
+        // Tolerances of a scan in m: a few mm. Beyond 0.1 m the neighbour searches would span
+        // the whole scan (mm given as m?).
+        if (!(*number > 0 && *number <= 0.1))
+          call.fail_arg(3, "options_json", "\"" + m.key + "\" = " + fmt_num(*number) + " m is outside (0, 0.1] m");
+        (m.key == "outlier_radius" ? options.outlier_radius : options.max_gap) = *number;
       } else {
         call.fail_arg(3, "options_json", "unknown key or bad value \"" + m.key + "\" (keys: format, unit, outlier_radius, max_gap)");
       }

@@ -70,6 +70,11 @@ class Call {
   sqlite3* db_;
 };
 
+// An error message as SQLite must be given it: valid UTF-8 without NUL. A message may quote a
+// user's file or text; each byte that is not part of a well-formed UTF-8 character (and NUL) is
+// written as \xNN instead.
+std::string message_text(std::string_view bytes);
+
 using Body = void (*)(Call&);
 
 // The SQLite entry for a body: NULL propagation and exception containment.
@@ -90,7 +95,7 @@ void guarded(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
   } catch (const std::bad_alloc&) {
     sqlite3_result_error_nomem(ctx);
   } catch (const std::exception& e) {
-    sqlite3_result_error(ctx, (std::string(call.function()) + ": internal error: " + e.what()).c_str(), -1);
+    sqlite3_result_error(ctx, message_text(std::string(call.function()) + ": internal error: " + e.what()).c_str(), -1);
   } catch (...) {
     sqlite3_result_error(ctx, (std::string(call.function()) + ": internal error").c_str(), -1);
   }

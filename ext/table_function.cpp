@@ -124,7 +124,7 @@ int x_filter(sqlite3_vtab_cursor* base, int, const char*, int argc, sqlite3_valu
   } catch (const std::bad_alloc&) {
     return SQLITE_NOMEM;
   } catch (const std::exception& e) {
-    error = std::string(table->function->name) + ": internal error: " + e.what();
+    error = message_text(std::string(table->function->name) + ": internal error: " + e.what());
   } catch (...) {
     error = std::string(table->function->name) + ": internal error";
   }

@@ -11,6 +11,7 @@ set(RAILCM_TEST_COST_py.test_report 80)
 set(RAILCM_TEST_COST_py.test_refresh 45)
 set(RAILCM_TEST_COST_py.test_reference 35)
 set(RAILCM_TEST_COST_py.test_geo 20)
+set(RAILCM_TEST_COST_py.test_geo_fuzz 20)
 set(RAILCM_TEST_COST_py.test_indicator_correlation 70)  # Release only (skipped under ASan)
 
 # One GoogleTest binary per core module: tests/core/<module>/*.cpp -> railcm_<module>_tests.

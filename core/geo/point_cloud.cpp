@@ -1,5 +1,6 @@
 #include "core/geo/point_cloud.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -67,6 +68,11 @@ struct PlyElement {
   std::vector<PlyProperty> properties;
 };
 
+bool is_integer_type(const std::string& t) {
+  return t == "char" || t == "uchar" || t == "int8" || t == "uint8" || t == "short" || t == "ushort" ||
+         t == "int16" || t == "uint16" || t == "int" || t == "uint" || t == "int32" || t == "uint32";
+}
+
 int type_size(const std::string& t) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
@@ -125,11 +131,16 @@ Status parse_ply(std::string_view bytes, CloudFormat wanted, double scale, Point
       f >> p.type;
       if (p.type == "list") {
         std::string count_type, item_type;
-        f >> count_type >> item_type >> p.name;
+        if (!(f >> count_type >> item_type >> p.name)) return Status::Error("PLY: bad property line '" + std::string(line) + "'");
+        // The count is a number of items: an integer (a float one could be NaN or 1e30).
+        if (!is_integer_type(count_type))
+          return Status::Error("PLY: list count type '" + count_type + "' of property '" + p.name + "' is not an integer type");
+        if (!type_size(item_type))
+          return Status::Error("PLY: list item type '" + item_type + "' of property '" + p.name + "' is unknown");
         p.list = true;
         p.type = count_type + " " + item_type;
       } else {
-        f >> p.name;
+        if (!(f >> p.name)) return Status::Error("PLY: bad property line '" + std::string(line) + "'");
         if (!type_size(p.type)) return Status::Error("PLY: property type '" + p.type + "' is unknown");
       }
       elements.back().properties.push_back(p);
@@ -157,10 +168,16 @@ Status parse_ply(std::string_view bytes, CloudFormat wanted, double scale, Point
     if (vertex && (ix < 0 || iy < 0 || iz < 0)) return Status::Error("PLY: the vertex element lacks x, y or z");
     if (vertex && (e.properties[ix].list || e.properties[iy].list || e.properties[iz].list))
       return Status::Error("PLY: vertex x, y, z must not be lists");
+    // Records of no properties take no bytes: any count of them is read at once.
+    if (e.properties.empty()) continue;
     if (vertex) {
-      out.x.reserve(size_t(e.count));
-      out.y.reserve(size_t(e.count));
-      out.z.reserve(size_t(e.count));
+      // The header's count is only a promise: reserve no more than the bytes left could hold
+      // (a record takes at least 3 bytes in either format), so that a huge count over a short
+      // file ends in the error below, not in an allocation of terabytes.
+      const size_t capacity = std::min<size_t>(size_t(e.count), (bytes.size() - std::min(pos, bytes.size())) / 3 + 1);
+      out.x.reserve(capacity);
+      out.y.reserve(capacity);
+      out.z.reserve(capacity);
     }
     for (long long r = 0; r < e.count; ++r) {
       double v[3] = {0, 0, 0};

@@ -16,6 +16,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr long long kMinPoints = 1000;
+constexpr double kMaxScanExtent = 100.0;  // m, in any scanner axis after the outliers are removed
 constexpr double kEdgeBin = 0.005;          // m, bins along the track for the edge lines
 constexpr double kEdgeTolerance = 0.0003;   // m, an edge bin on the line
 constexpr double kFlangewayMin = 0.020;     // m, edge receding at least this far ahead of the tip
@@ -25,7 +26,9 @@ constexpr double kNearEnough = 0.0003;      // m, a grid node this close to a po
 // 1. Points with too few neighbours within the radius (3D cell hash of the radius' size).
 void remove_outliers(const PointCloud& in, double radius, int min_neighbours, PointCloud& out) {
   const size_t n = in.size();
-  auto cell = [radius](double v) { return (long long)std::floor(v / radius); };
+  // Clamped before the cast: a finite point 1e300 m away must not overflow the index (the key
+  // keeps 21 bits of it anyway; cells that share a key are told apart by the distance test).
+  auto cell = [radius](double v) { return (long long)std::clamp(std::floor(v / radius), -0x1p40, 0x1p40); };
   auto key = [](long long i, long long j, long long k) {
     return (std::uint64_t(i & 0x1FFFFF) << 42) | (std::uint64_t(j & 0x1FFFFF) << 21) | std::uint64_t(k & 0x1FFFFF);
   };
@@ -307,6 +310,16 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
     return Status::Error("only " + std::to_string(kept.size()) + " of " + std::to_string(cloud.size()) +
                          " points are not outliers (tolerance " + fmt_num(o.outlier_radius) + " m): not a surface scan");
   const size_t n = kept.size();
+  // A crossing scan spans a few metres. Points kilometres apart (a scan in mm read as m, or a
+  // cluster of stray points) would make the covariance below overflow to inf or NaN.
+  for (const std::vector<double>* axis : {&kept.x, &kept.y, &kept.z}) {
+    const auto [lo, hi] = std::minmax_element(axis->begin(), axis->end());
+    if (!(*hi - *lo <= kMaxScanExtent))
+      return Status::Error("the points span " + fmt_num(*hi - *lo) + " m along the scanner's " +
+                           std::string(1, "xyz"[axis == &kept.x ? 0 : axis == &kept.y ? 1 : 2]) +
+                           " axis; a crossing scan spans a few metres (at most " + fmt_num(kMaxScanExtent) +
+                           " m): wrong unit, or stray points?");
+  }
 
   // 2a. Principal axes: e0 along the scan, e2 its normal.
   Eigen::Vector3d centre(0, 0, 0);
@@ -542,11 +555,16 @@ Status process_scan(const PointCloud& cloud, const ScanOptions& o, ScanResult& o
 
   // 3. Nearest neighbour onto the grid, row by row.
   const double x_first = std::ceil(tx_min / o.grid_dx) * o.grid_dx;
-  const int nx_grid = int(std::floor((tx_max - x_first) / o.grid_dx)) + 1;
-  const int ny_grid = int(std::floor((o.y_end - o.y_begin) / o.grid_dy + 1e-9)) + 1;
-  if (nx_grid < 100) return Status::Error("no recognisable crossing: the scan covers too little track length");
-  if (double(nx_grid) * ny_grid > 2e7)
-    return Status::Error("the scan is " + fmt_num(tx_max - tx_min) + " m long: over the grid limit of 2e7 nodes");
+  // Node counts in double first: a stray point 1e30 m away (or a grid step of 1e-300 m) must
+  // give the limit's error, not an int overflow.
+  const double nx_nodes = std::floor((tx_max - x_first) / o.grid_dx) + 1;
+  const double ny_nodes = std::floor((o.y_end - o.y_begin) / o.grid_dy + 1e-9) + 1;
+  if (!(nx_nodes >= 100)) return Status::Error("no recognisable crossing: the scan covers too little track length");
+  if (!(nx_nodes * ny_nodes <= 2e7))
+    return Status::Error("the scan is " + fmt_num(tx_max - tx_min) + " m long and " + fmt_num(o.y_end - o.y_begin) +
+                         " m wide at grid steps of " + fmt_num(o.grid_dx) + " m x " + fmt_num(o.grid_dy) +
+                         " m: over the grid limit of 2e7 nodes");
+  const int nx_grid = int(nx_nodes), ny_grid = int(ny_nodes);
   std::vector<size_t> by_x(n);
   std::iota(by_x.begin(), by_x.end(), size_t(0));
   std::sort(by_x.begin(), by_x.end(), [&](size_t a, size_t b) { return tx[a] < tx[b]; });

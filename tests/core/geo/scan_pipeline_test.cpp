@@ -195,5 +195,41 @@ TEST(ScanPipeline, NoCrossingIsAClearError) {
   EXPECT_NE(process_scan(few, ScanOptions(), r).message().find("needs at least"), std::string::npos);
 }
 
+// Finite but absurd coordinates: a cluster of points 1e300 m away (not outliers: they are each
+// other's neighbours), or a second patch 500 m away. A clear error, before any sum of squares
+// overflows (under UndefinedBehaviorSanitizer the outlier search's cell index overflowed too).
+TEST(ScanPipeline, PointsFarApartAreAClearError) {
+  PointCloud plate;
+  for (int i = 0; i < 1000; ++i)
+    for (int j = 0; j < 20; ++j) {
+      plate.x.push_back(1e-3 * i);
+      plate.y.push_back(5e-3 * j);
+      plate.z.push_back(0);
+    }
+  for (const double far : {1e300, -1e300, 1e9}) {
+    PointCloud cloud = plate;
+    for (int k = 0; k < 10; ++k) {
+      cloud.x.push_back(far);
+      cloud.y.push_back(1e-4 * k);
+      cloud.z.push_back(far);
+    }
+    ScanResult r;
+    const Status s = process_scan(cloud, ScanOptions(), r);
+    ASSERT_FALSE(s.ok()) << far;
+    EXPECT_NE(s.message().find("the points span"), std::string::npos) << far << ": " << s.message();
+    EXPECT_NE(s.message().find("wrong unit, or stray points"), std::string::npos) << s.message();
+  }
+  // Two dense patches 500 m apart across the scanner's y axis.
+  PointCloud two = plate;
+  for (size_t p = 0; p < plate.size(); ++p) {
+    two.x.push_back(plate.x[p]);
+    two.y.push_back(plate.y[p] + 500.0);
+    two.z.push_back(plate.z[p]);
+  }
+  ScanResult r;
+  const Status s = process_scan(two, ScanOptions(), r);
+  EXPECT_NE(s.message().find("the points span 500.095 m along the scanner's y axis"), std::string::npos) << s.message();
+}
+
 }  // namespace
 }  // namespace railcm::geo
