@@ -11,8 +11,11 @@ endif()
 
 option(RAILCM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(RAILCM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # GCC's "undefined" leaves out float-cast-overflow: a double too large for the integer it is
+  # cast to (an index or a count computed from a user's number) is undefined behaviour too.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 add_compile_options(-Wall -Wextra)
 

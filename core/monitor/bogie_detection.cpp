@@ -1,3 +1,4 @@
+#include "core/clamped_cast.hpp"
 #include "core/monitor/bogie_detection.hpp"
 
 #include <algorithm>
@@ -138,17 +139,19 @@ Status quasi_static_band(ConstVecRef accel, double fs, double speed, Vec& band) 
   // padding would mirror those pulses into a phantom bogie. Fading the first and last
   // kEdgeFade metres of travel in and out keeps the padding quiet.
   // The mean goes first: fading a sensor offset in and out would itself make a pulse.
-  return band_at_rest(accel, fs, static_cast<Eigen::Index>(kEdgeFade / speed * fs), f_low, f_high, band);
+  return band_at_rest(accel, fs, clamped_cast<Eigen::Index>(kEdgeFade / speed * fs, 0, kMaxDerivedSamples), f_low, f_high,
+                      band);
 }
 
 Status axle_envelope(ConstVecRef accel, double fs, Vec& envelope, double& rate) {
   // A recording that ends (or starts) inside an axle's impact would have the filter's padding
   // pivot on an instantaneous value of the ringing (band_at_rest).
   Vec band;
-  RAILCM_RETURN_IF_ERROR(band_at_rest(accel, fs, static_cast<Eigen::Index>(kEnvelopeFade * fs), kEnvelopeBandLow,
+  RAILCM_RETURN_IF_ERROR(band_at_rest(accel, fs, clamped_cast<Eigen::Index>(kEnvelopeFade * fs, 0, kMaxDerivedSamples),
+                                      kEnvelopeBandLow,
                                       std::min(kEnvelopeBandHigh, 0.45 * fs), band));
-  const auto step = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(fs / kEnvelopeRate));
-  const auto half = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(0.5 * kEnvelopeSmoothing * fs));
+  const auto step = clamped_cast<Eigen::Index>(fs / kEnvelopeRate, 1, kMaxDerivedSamples);
+  const auto half = clamped_cast<Eigen::Index>(0.5 * kEnvelopeSmoothing * fs, 1, kMaxDerivedSamples);
   Vec prefix(band.size() + 1);
   prefix[0] = 0;
   for (Eigen::Index i = 0; i < band.size(); ++i) prefix[i + 1] = prefix[i] + band[i] * band[i];
@@ -213,7 +216,7 @@ Status detect_bogies(const DetectionSignal& signal, double speed, double axle_sp
   // Pulse amplitude (RMS over 1 m of travel), then the two-axle score. The RMS rather than
   // the power keeps a few violent (or clipped) impacts from drowning the other axles.
   const double samples_per_metre = fs / speed;
-  const auto smooth = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(samples_per_metre) | 1);
+  const auto smooth = std::max<Eigen::Index>(1, clamped_cast<Eigen::Index>(samples_per_metre, 0, kMaxDerivedSamples) | 1);
   const Vec energy = moving_average(band.array().square().matrix(), smooth).array().sqrt().matrix();
   // Half a wheelbase in samples, not rounded: at 333-500 Hz a rounded one is a few per cent short,
   // enough to move the centre of a bogie with one violently impacting axle by 0.4 m.
@@ -227,7 +230,8 @@ Status detect_bogies(const DetectionSignal& signal, double speed, double axle_sp
   // score of one bogie has side peaks one axle spacing either side of its centre).
   // A bogie needs both axle pulses inside the recording; near its ends the filters' padding
   // (and a recording cut mid-pulse) make spurious energy.
-  const auto edge = std::max<Eigen::Index>(1, static_cast<Eigen::Index>((0.5 * axle_spacing + kEdgeClearance) * samples_per_metre));
+  const auto edge =
+      clamped_cast<Eigen::Index>((0.5 * axle_spacing + kEdgeClearance) * samples_per_metre, 1, kMaxDerivedSamples);
   std::vector<Eigen::Index> candidates;
   for (Eigen::Index i = edge; i + edge < n; ++i) {
     if (score[i] > score[i - 1] && score[i] >= score[i + 1]) candidates.push_back(i);

@@ -1,3 +1,4 @@
+#include "core/clamped_cast.hpp"
 #include "core/monitor/motion_reconstruction.hpp"
 
 #include <algorithm>
@@ -50,8 +51,8 @@ RestLayout layout_at(const std::vector<double>& rest_times, const std::vector<do
   RestLayout layout;
   auto window = [&](double t, double half_metres) {
     const double centre = t * rate, half = half_metres / speed * rate;
-    const auto i0 = std::clamp<Eigen::Index>(static_cast<Eigen::Index>(std::ceil(centre - half)), 0, n);
-    const auto i1 = std::clamp<Eigen::Index>(static_cast<Eigen::Index>(std::floor(centre + half)) + 1, 0, n);
+    const auto i0 = clamped_cast<Eigen::Index>(std::ceil(centre - half), 0, n);
+    const auto i1 = clamped_cast<Eigen::Index>(std::floor(centre + half) + 1, 0, n);
     return RestPoint{t, i0, i1};
   };
   for (double t : rest_times) {
@@ -109,7 +110,7 @@ class Baseline {
     const double dt = 1.0 / rate;
     // First sample of [i0, i1) after time t (t = i / rate > t).
     auto first_after = [&](double t) {
-      auto i = static_cast<Eigen::Index>(std::floor(t * rate));
+      auto i = clamped_cast<Eigen::Index>(std::floor(t * rate), i0, i1);
       while (i > i0 && static_cast<double>(i - 1) / rate > t) --i;
       while (i < i1 && static_cast<double>(i) / rate <= t) ++i;
       return std::clamp(i, i0, i1);
@@ -237,7 +238,7 @@ Status reconstruct_motion(ConstVecRef accel, double fs, double speed, const std:
 
   // Optimise f_hp on the record's part below the split at the low rate (two_rate_integrate.hpp),
   // which the final integration splits off anyway.
-  const auto step = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(fs / kOptimisationRate));
+  const auto step = clamped_cast<Eigen::Index>(fs / kOptimisationRate, 1, kMaxDerivedSamples);
   TwoRateIntegrator two_rate;
   const bool split = step >= 2 && detrended.size() >= 2 * step;
   if (split) RAILCM_RETURN_IF_ERROR(two_rate.prepare(detrended, fs, step, kIntegrationOrder));

@@ -1,3 +1,4 @@
+#include "core/clamped_cast.hpp"
 #include "core/monitor/passage_metrics.hpp"
 
 #include <algorithm>
@@ -110,8 +111,8 @@ Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, Passag
     double sum = 0;
     Eigen::Index count = 0;
     for (double t : motion.rest_times) {
-      const auto i0 = static_cast<Eigen::Index>(std::max(0.0, (t - 0.5 / v) * fs));
-      const auto i1 = std::min<Eigen::Index>(accel.size(), static_cast<Eigen::Index>((t + 0.5 / v) * fs));
+      const auto i0 = clamped_cast<Eigen::Index>((t - 0.5 / v) * fs, 0, accel.size());
+      const auto i1 = clamped_cast<Eigen::Index>((t + 0.5 / v) * fs, 0, accel.size());
       if (i1 > i0) sum += accel.segment(i0, i1 - i0).squaredNorm(), count += i1 - i0;
     }
     if (count > 0 && std::sqrt(sum / static_cast<double>(count)) > kNoisyRestRms) m.flags |= kFlagNoisy;

@@ -1,3 +1,4 @@
+#include "core/clamped_cast.hpp"
 #include "core/monitor/train_speed.hpp"
 
 #include <algorithm>
@@ -47,8 +48,8 @@ std::vector<Candidate> wheelbase_candidates(const Vec& envelope, double rate, do
   const double energy = centred.squaredNorm();
   std::vector<Candidate> out;
   if (!(energy > 0)) return out;
-  const auto lo = static_cast<Eigen::Index>(std::floor(axle_spacing / kMaxSpeed * rate));
-  const auto hi = std::min<Eigen::Index>(centred.size() - 2, static_cast<Eigen::Index>(std::ceil(axle_spacing / kMinSpeed * rate)));
+  const auto lo = clamped_cast<Eigen::Index>(std::floor(axle_spacing / kMaxSpeed * rate), 0, kMaxDerivedSamples);
+  const auto hi = std::min<Eigen::Index>(centred.size() - 2, clamped_cast<Eigen::Index>(std::ceil(axle_spacing / kMinSpeed * rate), 0, kMaxDerivedSamples));
   if (hi <= lo + 2) return out;
   // Autocorrelation by FFT (Wiener-Khinchin), zero-padded so that lags up to hi + 1 do not
   // wrap: the direct sums' values to rounding, at a fraction of the cost.

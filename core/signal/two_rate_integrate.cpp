@@ -1,3 +1,4 @@
+#include "core/clamped_cast.hpp"
 #include "core/signal/two_rate_integrate.hpp"
 
 #include <algorithm>
@@ -23,7 +24,7 @@ int TwoRateIntegrator::split_padding() const {
       1.0 / (2.0 * std::numbers::pi * split_frequency() * std::sin(std::numbers::pi / (2.0 * kSplitOrder)));
   // A whole number of low-rate samples, so that the decimated inverse transforms' grids pass
   // through the record's first sample.
-  const auto samples = static_cast<Eigen::Index>(std::ceil(kSplitPaddingTimeConstants * tau_split * fs_));
+  const auto samples = clamped_cast<Eigen::Index>(std::ceil(kSplitPaddingTimeConstants * tau_split * fs_), 0, 1 << 29);
   return static_cast<int>((samples + step_ - 1) / step_ * step_);
 }
 
