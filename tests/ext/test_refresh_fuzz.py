@@ -1,0 +1,108 @@
+"""Garbage in the passages table through cm_refresh() (issue 3; the brief's "no crash, whatever
+the bytes"): recordings of random bytes, float32 garbage, pieces of real passages scaled by up to
+10^±30, TEXT where a BLOB belongs; sampling rates from 1e-300 to 1e30 Hz and TEXT; known speeds
+and windows that are absurd. The refresh runs in the sqlite3 shell (under the sanitizers when
+scripts/test loads the sanitized extension) and must finish, give every passage exactly one
+metrics row (an error as its note, never a missing row), count them in its summary, and find
+nothing to do when run again."""
+import json
+import os
+import sqlite3
+import subprocess
+import tempfile
+import unittest
+
+import numpy as np
+
+from railcm_test_util import EXT, SOURCE_DIR, f32, synth_passages
+
+
+def refresh(db):
+    done = subprocess.run(["sqlite3", "-bail", db, ".load " + EXT[:-3], "SELECT cm_refresh()"],
+                          capture_output=True, text=True, timeout=900)
+    return done.returncode, done.stdout, done.stderr
+
+
+class RefreshFuzz(unittest.TestCase):
+
+    def test_garbage_passages_each_get_their_row(self):
+        rng = np.random.default_rng(20261220)
+        real = [r["accel"] for r in synth_passages(2, 5)]
+        tmp = tempfile.mkdtemp(prefix="railcm-refresh-fuzz-")
+        db = os.path.join(tmp, "fuzz.db")
+        subprocess.run(["sqlite3", "-bail", db, ".load " + EXT[:-3],
+                        ".read " + os.path.join(SOURCE_DIR, "sql", "schema.sql"),
+                        ".read " + os.path.join(SOURCE_DIR, "sql", "alert_rules.sql"),
+                        "INSERT INTO crossings (crossing_id, design, direction, sensor_range_g, fs, sensor_offset, "
+                        "line_speed) VALUES ('F', 'UIC60', 'facing', 100, 2000, 0.3, 44.4)"],
+                       check=True, capture_output=True, timeout=120)
+
+        def accel():
+            kind = rng.integers(0, 7)
+            if kind == 0:
+                return rng.bytes(int(rng.integers(0, 9000)))
+            if kind == 1:  # finite float32 bit patterns of any magnitude
+                bits = rng.integers(0, 2 ** 32, int(rng.integers(0, 20000)), dtype=np.uint64).astype(np.uint32)
+                bits[(bits & 0x7F800000) == 0x7F800000] &= 0xBFFFFFFF
+                return bits.astype("<u4").tobytes()
+            if kind == 2:  # a real passage, cut and scaled
+                x = np.frombuffer(real[int(rng.integers(0, len(real)))], "<f4").astype(np.float64)
+                i0 = int(rng.integers(0, len(x)))
+                return f32(x[i0:] * 10.0 ** rng.uniform(-30, 30))
+            if kind == 3:  # a real passage, clipped hard or with a few huge samples
+                x = np.frombuffer(real[int(rng.integers(0, len(real)))], "<f4").astype(np.float64)
+                x[rng.integers(0, len(x), 5)] = rng.choice([3.4e38, -3.4e38, 0.0])
+                return f32(np.clip(x, -rng.uniform(1, 1000), rng.uniform(1, 1000)))
+            if kind == 4:
+                return f32(np.full(int(rng.integers(0, 20000)), rng.choice([0.0, 9.81, -3.4e38])))
+            if kind == 5:
+                return "".join(chr(int(c)) for c in rng.integers(32, 0x3000, int(rng.integers(0, 300))))
+            return real[int(rng.integers(0, len(real)))]
+
+        def number(valid):
+            r = rng.random()
+            if r < 0.5:
+                return valid
+            if r < 0.8:
+                return float(rng.choice([1e-300, 1e-30, 0.5, 1.0, 100.0, 1e5, 1e9, 1e30, 1e300]))
+            if r < 0.9:
+                return float(rng.uniform(-10, 10))
+            return "x" + str(rng.integers(0, 9))
+
+        conn = sqlite3.connect(db)
+        n = 400
+        for k in range(n):
+            fs = number(2000.0)
+            if isinstance(fs, float) and fs <= 0:
+                fs = -fs + 1e-3  # the schema's CHECK (fs > 0)
+            known = [number(None) if rng.random() < 0.15 else None for _ in range(3)]
+            conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel, known_speed, known_t0, known_t1) "
+                         "VALUES ('F', ?, ?, ?, ?, ?, ?)", (1767225600 + 600 * k, fs, accel(), *known))
+        conn.commit()
+        conn.close()
+
+        rc, out, err = refresh(db)
+        self.assertEqual(rc, 0, "cm_refresh failed or crashed (exit %d): %s" % (rc, err[-3000:]))
+        summary = json.loads(out)
+        conn = sqlite3.connect(db)
+        rows = conn.execute("SELECT count(*), count(DISTINCT passage_id) FROM passage_metrics").fetchone()
+        missing = conn.execute("SELECT count(*) FROM passages WHERE passage_id NOT IN "
+                               "(SELECT passage_id FROM passage_metrics)").fetchone()[0]
+        errors = conn.execute("SELECT count(*) FROM passage_metrics WHERE note IS NOT NULL").fetchone()[0]
+        measured = conn.execute("SELECT count(c_v) FROM passage_metrics").fetchone()[0]
+        conn.close()
+        self.assertEqual(rows, (n, n))
+        self.assertEqual(missing, 0)
+        self.assertEqual(summary["done"], n, summary)
+        self.assertEqual(summary["measured"], measured, summary)
+        # Both outcomes: garbage refused with a note, and real passages measured.
+        self.assertGreater(errors, 20, summary)
+        self.assertGreater(measured, 5, summary)
+        rc, out, err = refresh(db)
+        self.assertEqual(rc, 0, err[-3000:])
+        self.assertEqual(json.loads(out)["done"], 0)
+        print("\n  refresh fuzz: %d passages, %d with a note, %d measured" % (n, errors, measured))
+
+
+if __name__ == "__main__":
+    unittest.main()
