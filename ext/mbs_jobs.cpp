@@ -62,6 +62,7 @@ bool parallel_for_each(size_t n, unsigned threads, const std::function<void(size
   std::condition_variable ready;
   std::deque<size_t> completed;
   size_t running = 0;  // items started and not yet reported (under mutex)
+  std::exception_ptr failure;  // the first exception out of work(), rethrown on this thread
 
   auto worker = [&] {
     calib::use_one_numerics_thread();  // no OpenMP team inside each parallel simulation
@@ -78,9 +79,22 @@ bool parallel_for_each(size_t n, unsigned threads, const std::function<void(size
         ready.notify_all();
         return;
       }
-      work(i);
+      // An exception must not leave a worker (std::terminate): it stops the others, and the
+      // item is not reported as finished.
+      std::exception_ptr thrown;
+      try {
+        work(i);
+      } catch (...) {
+        thrown = std::current_exception();
+      }
       std::lock_guard<std::mutex> lock(mutex);
-      completed.push_back(i);
+      if (thrown) {
+        if (!failure) failure = thrown;
+        stopping = true;
+        --running;
+      } else {
+        completed.push_back(i);
+      }
       ready.notify_all();
     }
   };
@@ -130,6 +144,7 @@ bool parallel_for_each(size_t n, unsigned threads, const std::function<void(size
     throw;
   }
   shutdown();
+  if (failure) std::rethrow_exception(failure);
   return !stopped && reported == n;
 }
 
