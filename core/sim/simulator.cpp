@@ -263,11 +263,14 @@ Status Run::execute(SimResult& out) {
   x_bogie0_ = p_.sensor_position - dir_ * p_.distance / 2;
   const double duration = p_.distance / p_.speed;
   const double dt = p_.time_step;
-  const int steps = static_cast<int>(std::ceil(duration / dt - 1e-9));
-  if (steps > p_.limits.max_steps) {
-    return Status::Error("the run needs " + std::to_string(steps) + " time steps, above max_steps = " +
+  // Compared in double before the cast: speed = 1e-300 m/s passes validation (> 0) and needs
+  // more steps than an int holds.
+  const double steps_needed = std::ceil(duration / dt - 1e-9);
+  if (!(steps_needed <= p_.limits.max_steps)) {
+    return Status::Error("the run needs " + fmt_num(steps_needed) + " time steps, above max_steps = " +
                          fmt_num(p_.limits.max_steps) + " (raise time_step or max_steps, or shorten distance)");
   }
+  const int steps = static_cast<int>(steps_needed);
   RAILCM_RETURN_IF_ERROR(check_layout(steps * dt));
   assemble();
 

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/sim/simulator.hpp"
 
@@ -102,6 +103,12 @@ TEST(SimParams, RunLimitsStopARunWithAnError) {
   Status s = simulate(p, r);
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("max_steps = 1000"), std::string::npos) << s.message();
+  // A speed that validates (> 0) but needs more steps than an int holds: the same error, not an
+  // overflowing cast (-fsanitize=float-cast-overflow under scripts/test).
+  p = SimParams();
+  ASSERT_TRUE(set_param(p, "speed", 1e-300).ok());
+  s = simulate(p, r);
+  EXPECT_NE(s.message().find("time steps, above max_steps"), std::string::npos) << s.message();
   p = SimParams();
   p.limits.max_dofs = 500;
   s = simulate(p, r);
@@ -110,6 +117,31 @@ TEST(SimParams, RunLimitsStopARunWithAnError) {
   p.limits.max_seconds = 1e-6;
   s = simulate(p, r);
   EXPECT_NE(s.message().find("max_seconds"), std::string::npos) << s.message();
+}
+
+// Every number key at values from 1e-300 to 1e300 (those that validate): the model is built and
+// the run is refused or started, never an overflowing cast or an out-of-range index on the way
+// (checked under the sanitizers by scripts/test). max_steps = 1 stops each run before its first
+// step, so that the whole sweep takes a fraction of a second.
+TEST(SimParams, ExtremeAcceptedValuesAreRefusedOrRunNeverUndefined) {
+  const double values[] = {1e-300, 1e-30, 1e-9, 1e-3, 0.5, 1, 3, 1e3, 1e6, 1e9, 1e30, 1e300, -1e-300, -1, -1e300};
+  int accepted = 0, refused = 0;
+  for (const std::string& key : sim_param_keys()) {
+    for (const double v : values) {
+      SimParams p;
+      if (!set_param(p, key, v).ok()) continue;
+      if (key != "max_steps") p.limits.max_steps = 1;
+      if (key != "max_seconds") p.limits.max_seconds = 5;
+      SimResult r;
+      const Status s = simulate(p, r);
+      (s.ok() ? accepted : refused) += 1;
+      if (!s.ok()) {
+        EXPECT_FALSE(s.message().empty()) << key << " = " << v;
+      }
+    }
+  }
+  EXPECT_GT(refused, 50);
+  std::printf("extreme simulator parameters: %d runs refused, %d ran\n", refused, accepted);
 }
 
 TEST(SimParams, TheRunMustStartAndEndTwoMetresFromTheExcitation) {
