@@ -9,6 +9,7 @@ import shutil
 import signal
 import sqlite3
 import subprocess
+import sys
 import tempfile
 import time
 import unittest
@@ -148,3 +149,41 @@ def sigkill_when(proc, reader, count_sql, at_least, poll=0.005):
         time.sleep(poll)
     proc.send_signal(signal.SIGKILL)
     proc.communicate()
+
+
+# ---- fuzz runs in a child process (test_bad_input.py, test_geo_fuzz.py) ----
+
+def classify_sql_error(name, message):
+    """What is wrong with an SQL error of function `name`, or None: its message must start with
+    the function's name and must not be an internal error (an escaped C++ exception)."""
+    if not message.startswith(name + ":"):
+        return ("message does not start with the function name", message)
+    if "internal error" in message:
+        return ("internal error", message)
+    return None
+
+
+def fuzz_report(values, errors, anomalies):
+    """The end of a fuzz child: each kind of unexpected outcome (anomalies: (function, kind) ->
+    first case), then the DONE line the parent reads; exit status 1 if there was any."""
+    for (name, what), where in sorted(anomalies.items()):
+        print("UNEXPECTED %s: %s" % (what, where), flush=True)
+    print("DONE %d values, %d errors, %d kinds of unexpected outcome" % (values, errors, len(anomalies)), flush=True)
+    sys.exit(1 if anomalies else 0)
+
+
+def run_fuzz_child(test, code):
+    """Runs `code` (which calls a fuzz child's main) in python3 from tests/ext, so that a crash
+    kills only the child; fails `test` naming the last input a crashed child printed, or the
+    unexpected outcomes; returns (values, errors, DONE line)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    proc = subprocess.run([sys.executable, "-c", code], cwd=here, capture_output=True, text=True,
+                          env=os.environ.copy())
+    lines = proc.stdout.strip().splitlines()
+    last = lines[-1] if lines else "(no output)"
+    test.assertTrue(last.startswith("DONE"), "fuzz child died (exit %d, signal %s) at:\n  %s\nstderr:\n%s"
+                    % (proc.returncode, -proc.returncode if proc.returncode < 0 else "-", last, proc.stderr[-3000:]))
+    unexpected = [line for line in lines if line.startswith("UNEXPECTED")]
+    test.assertEqual(proc.returncode, 0, "fuzz: %s\n  %s" % (last, "\n  ".join(unexpected)))
+    values, errors = (int(w) for w in last.split()[1:5:2])
+    return values, errors, last

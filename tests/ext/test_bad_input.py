@@ -5,13 +5,12 @@ random garbage never crashes (a fuzz run in a child process, so that a crash is 
 the input that caused it)."""
 import os
 import sqlite3
-import subprocess
-import sys
 import unittest
 
 import numpy as np
 
-from railcm_test_util import SqlTestCase, connect, f32, synth_passages
+from railcm_test_util import (SqlTestCase, classify_sql_error, connect, f32, fuzz_report, run_fuzz_child,
+                              synth_passages)
 
 FS = 2000.0
 
@@ -603,38 +602,20 @@ def fuzz_main(seed, n_inputs):
                 conn.execute(call_sql(name, n, kind), values).fetchall()
             outcomes["value"] += 1
         except sqlite3.OperationalError as e:
-            message = str(e)
-            if not message.startswith(name + ":"):
-                problem = ("message does not start with the function name", message)
-            elif "internal error" in message:
-                problem = ("internal error", message)
+            problem = classify_sql_error(name, str(e))
             outcomes["error"] += 1
         except Exception as e:  # anything but an SQL error is a failure
             problem = (type(e).__name__, str(e))
         if problem and (name, problem[0]) not in anomalies:
             anomalies[(name, problem[0])] = "case %s %s(%s): %s" % (case, name, described, problem[1])
-    for (name, what), where in sorted(anomalies.items()):
-        print("UNEXPECTED %s: %s" % (what, where), flush=True)
-    print("DONE %d values, %d errors, %d kinds of unexpected outcome"
-          % (outcomes["value"], outcomes["error"], len(anomalies)), flush=True)
-    sys.exit(1 if anomalies else 0)
+    fuzz_report(outcomes["value"], outcomes["error"], anomalies)
 
 
 class Fuzz(unittest.TestCase):
 
     def test_garbage_never_crashes(self):
         n_inputs = int(os.environ.get("RAILCM_FUZZ_INPUTS", "300"))
-        here = os.path.dirname(os.path.abspath(__file__))
-        code = "import test_bad_input as t; t.fuzz_main(%d, %d)" % (20240601, n_inputs)
-        proc = subprocess.run([sys.executable, "-c", code], cwd=here, capture_output=True, text=True,
-                              env=os.environ.copy())
-        lines = proc.stdout.strip().splitlines()
-        last = lines[-1] if lines else "(no output)"
-        self.assertTrue(last.startswith("DONE"), "fuzz child died (exit %d, signal %s) at:\n  %s\nstderr:\n%s"
-                        % (proc.returncode, -proc.returncode if proc.returncode < 0 else "-", last,
-                           proc.stderr[-3000:]))
-        unexpected = [line for line in lines if line.startswith("UNEXPECTED")]
-        self.assertEqual(proc.returncode, 0, "fuzz: %s\n  %s" % (last, "\n  ".join(unexpected)))
+        _, _, last = run_fuzz_child(self, "import test_bad_input as t; t.fuzz_main(%d, %d)" % (20240601, n_inputs))
         print("\n  fuzz: %d inputs x %d functions: %s" % (n_inputs, len(FUNCTIONS), last))
 
 

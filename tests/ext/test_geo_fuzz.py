@@ -15,13 +15,12 @@ import os
 import sqlite3
 import struct
 import subprocess
-import sys
 import tempfile
 import unittest
 
 import numpy as np
 
-from railcm_test_util import BUILD_DIR, EXT
+from railcm_test_util import BUILD_DIR, EXT, classify_sql_error, fuzz_report, run_fuzz_child
 
 QUERIES = [
     ("geo_wheel_z", ["wheel", "y"], "scalar"),
@@ -172,11 +171,8 @@ def fuzz_main(seed, n_queries, n_files, db_path, tmp, real_scan=None):
             message = str(e)
             if os.environ.get("RAILCM_GEO_FUZZ_VERBOSE"):
                 print("ERROR " + message[:90], flush=True)
-            if not message.startswith(name + ":"):
-                problem = ("message does not start with the function name", message)
-            elif "internal error" in message:
-                problem = ("internal error", message)
-            elif check_nothing_stored and check_nothing_stored():
+            problem = classify_sql_error(name, message)
+            if not problem and check_nothing_stored and check_nothing_stored():
                 problem = ("rows stored beside the error", message)
         except Exception as e:  # anything but an SQL error is a failure
             problem = (type(e).__name__, str(e))
@@ -260,11 +256,7 @@ def fuzz_main(seed, n_queries, n_files, db_path, tmp, real_scan=None):
             return conn.execute("SELECT count(*) FROM wheel_profiles WHERE wheel_id = ?", (wheel,)).fetchone()[0] > 0
         call(case, "geo_import_wheel_csv", "SELECT geo_import_wheel_csv(?, ?)", [wheel, path], stored)
 
-    for (name, what), where in sorted(anomalies.items()):
-        print("UNEXPECTED %s: %s" % (what, where), flush=True)
-    print("DONE %d values, %d errors, %d kinds of unexpected outcome"
-          % (outcomes["value"], outcomes["error"], len(anomalies)), flush=True)
-    sys.exit(1 if anomalies else 0)
+    fuzz_report(outcomes["value"], outcomes["error"], anomalies)
 
 
 class GeoFuzz(unittest.TestCase):
@@ -309,21 +301,11 @@ class GeoFuzz(unittest.TestCase):
         scan = os.path.join(tmp, "nominal.ply")
         subprocess.run([os.path.join(BUILD_DIR, "railcm-geometry"), "cloud", "NOMINAL", scan], check=True,
                        capture_output=True)
-        here = os.path.dirname(os.path.abspath(__file__))
-        code = "import test_geo_fuzz as t; t.fuzz_main(%d, %d, %d, %r, %r, %r)" % (20261220, n_queries, n_files, db,
-                                                                                  tmp, scan)
-        proc = subprocess.run([sys.executable, "-c", code], cwd=here, capture_output=True, text=True,
-                              env=os.environ.copy())
-        lines = proc.stdout.strip().splitlines()
-        last = lines[-1] if lines else "(no output)"
-        self.assertTrue(last.startswith("DONE"), "fuzz child died (exit %d) at:\n  %s\nstderr:\n%s"
-                        % (proc.returncode, last, proc.stderr[-3000:]))
-        unexpected = [line for line in lines if line.startswith("UNEXPECTED")]
-        self.assertEqual(proc.returncode, 0, "geo fuzz: %s\n  %s" % (last, "\n  ".join(unexpected)))
-        done = [int(w) for w in last.split()[1:5:2]]
+        values, errors, last = run_fuzz_child(self, "import test_geo_fuzz as t; t.fuzz_main(%d, %d, %d, %r, %r, %r)"
+                                              % (20261220, n_queries, n_files, db, tmp, scan))
         # Both outcomes occur: the inputs reach past the argument checks.
-        self.assertGreater(done[0], 50, last)
-        self.assertGreater(done[1], 50, last)
+        self.assertGreater(values, 50, last)
+        self.assertGreater(errors, 50, last)
         print("\n  geo fuzz: %d queries, %d clouds, %d wheel files: %s" % (n_queries, n_files, n_files, last))
 
 
