@@ -1,4 +1,3 @@
-#include "core/clamped_cast.hpp"
 #include "core/monitor/bogie_detection.hpp"
 
 #include <algorithm>
@@ -7,6 +6,7 @@
 #include <numbers>
 #include <string>
 
+#include "core/clamped_cast.hpp"
 #include "core/format.hpp"
 #include "core/monitor/peak_position.hpp"
 #include "core/signal/antialias_fir.hpp"
@@ -139,8 +139,8 @@ Status quasi_static_band(ConstVecRef accel, double fs, double speed, Vec& band) 
   // padding would mirror those pulses into a phantom bogie. Fading the first and last
   // kEdgeFade metres of travel in and out keeps the padding quiet.
   // The mean goes first: fading a sensor offset in and out would itself make a pulse.
-  return band_at_rest(accel, fs, clamped_cast<Eigen::Index>(kEdgeFade / speed * fs, 0, kMaxDerivedSamples), f_low, f_high,
-                      band);
+  const auto fade = clamped_cast<Eigen::Index>(kEdgeFade / speed * fs, 0, kMaxDerivedSamples);
+  return band_at_rest(accel, fs, fade, f_low, f_high, band);
 }
 
 Status axle_envelope(ConstVecRef accel, double fs, Vec& envelope, double& rate) {
@@ -216,7 +216,7 @@ Status detect_bogies(const DetectionSignal& signal, double speed, double axle_sp
   // Pulse amplitude (RMS over 1 m of travel), then the two-axle score. The RMS rather than
   // the power keeps a few violent (or clipped) impacts from drowning the other axles.
   const double samples_per_metre = fs / speed;
-  const auto smooth = std::max<Eigen::Index>(1, clamped_cast<Eigen::Index>(samples_per_metre, 0, kMaxDerivedSamples) | 1);
+  const auto smooth = clamped_cast<Eigen::Index>(samples_per_metre, 0, kMaxDerivedSamples) | 1;
   const Vec energy = moving_average(band.array().square().matrix(), smooth).array().sqrt().matrix();
   // Half a wheelbase in samples, not rounded: at 333-500 Hz a rounded one is a few per cent short,
   // enough to move the centre of a bogie with one violently impacting axle by 0.4 m.

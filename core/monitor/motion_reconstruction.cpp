@@ -1,10 +1,10 @@
-#include "core/clamped_cast.hpp"
 #include "core/monitor/motion_reconstruction.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "core/clamped_cast.hpp"
 #include "core/format.hpp"
 #include "core/signal/integrate.hpp"
 #include "core/signal/two_rate_integrate.hpp"

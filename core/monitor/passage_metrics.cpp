@@ -1,10 +1,10 @@
-#include "core/clamped_cast.hpp"
 #include "core/monitor/passage_metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
+#include "core/clamped_cast.hpp"
 #include "core/format.hpp"
 #include "core/monitor/bogie_detection.hpp"
 #include "core/monitor/indicator.hpp"

@@ -1,10 +1,10 @@
-#include "core/clamped_cast.hpp"
 #include "core/monitor/train_speed.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "core/clamped_cast.hpp"
 #include "core/format.hpp"
 #include "core/monitor/bogie_detection.hpp"
 #include "core/monitor/peak_position.hpp"
@@ -49,7 +49,8 @@ std::vector<Candidate> wheelbase_candidates(const Vec& envelope, double rate, do
   std::vector<Candidate> out;
   if (!(energy > 0)) return out;
   const auto lo = clamped_cast<Eigen::Index>(std::floor(axle_spacing / kMaxSpeed * rate), 0, kMaxDerivedSamples);
-  const auto hi = std::min<Eigen::Index>(centred.size() - 2, clamped_cast<Eigen::Index>(std::ceil(axle_spacing / kMinSpeed * rate), 0, kMaxDerivedSamples));
+  const auto hi = std::min<Eigen::Index>(
+      centred.size() - 2, clamped_cast<Eigen::Index>(std::ceil(axle_spacing / kMinSpeed * rate), 0, kMaxDerivedSamples));
   if (hi <= lo + 2) return out;
   // Autocorrelation by FFT (Wiener-Khinchin), zero-padded so that lags up to hi + 1 do not
   // wrap: the direct sums' values to rounding, at a fraction of the cost.

@@ -1,4 +1,3 @@
-#include "core/clamped_cast.hpp"
 #include "core/signal/two_rate_integrate.hpp"
 
 #include <algorithm>
@@ -7,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/clamped_cast.hpp"
 #include "core/format.hpp"
 #include "core/signal/filter_checks.hpp"
 
