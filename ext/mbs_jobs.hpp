@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/calib/parallel_for_each.hpp"
 #include "core/sim/sim_params.hpp"
 #include "ext/sql_function.hpp"
 
@@ -41,14 +42,7 @@ void report_progress(const Call& call, sqlite3* db, long long request_id, long l
 // True when sqlite3_interrupt was called on db while our statement runs.
 bool interrupted(sqlite3* db);
 
-// Runs work(i) for i in [0, n) on up to `threads` threads. The calling thread calls
-// finished(i) for each item as it completes (in completion order) and polls stop() meanwhile;
-// once stop() is true, no new item starts. If finished() throws, the workers are stopped and
-// joined and the exception propagates; if work() throws, no new item starts, the items already
-// finished are still reported, and the first such exception propagates from here, on the calling
-// thread. Returns false when stopped before all items ran.
-bool parallel_for_each(size_t n, unsigned threads, const std::function<void(size_t)>& work,
-                       const std::function<void(size_t)>& finished, const std::function<bool()>& stop);
+// parallel_for_each: core/calib/parallel_for_each.hpp.
 
 // Threads to use: `requested` (0: all cores), at most 64 and at most n.
 unsigned worker_threads(long long requested, size_t n);

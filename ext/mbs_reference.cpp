@@ -364,7 +364,7 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
   };
   bool complete = false;
   try {
-    complete = parallel_for_each(todo.size(), worker_threads(o.threads, todo.size()), work, finished,
+    complete = calib::parallel_for_each(todo.size(), worker_threads(o.threads, todo.size()), work, finished,
                                  [&] { return interrupted(db); });
   } catch (const SqlError&) {
     if (!interrupted(db)) throw;  // an interrupt may also surface as a failed write
