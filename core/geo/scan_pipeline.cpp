@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "core/clamped_cast.hpp"
 #include "core/format.hpp"
 
 namespace railcm::geo {
@@ -26,9 +27,9 @@ constexpr double kNearEnough = 0.0003;      // m, a grid node this close to a po
 // 1. Points with too few neighbours within the radius (3D cell hash of the radius' size).
 void remove_outliers(const PointCloud& in, double radius, int min_neighbours, PointCloud& out) {
   const size_t n = in.size();
-  // Clamped before the cast: a finite point 1e300 m away must not overflow the index (the key
-  // keeps 21 bits of it anyway; cells that share a key are told apart by the distance test).
-  auto cell = [radius](double v) { return (long long)std::clamp(std::floor(v / radius), -0x1p40, 0x1p40); };
+  // Clamped: a finite point 1e300 m away must not overflow the index (the key keeps 21 bits of
+  // it anyway; cells that share a key are told apart by the distance test).
+  auto cell = [radius](double v) { return clamped_cast<long long>(std::floor(v / radius), -(1LL << 40), 1LL << 40); };
   auto key = [](long long i, long long j, long long k) {
     return (std::uint64_t(i & 0x1FFFFF) << 42) | (std::uint64_t(j & 0x1FFFFF) << 21) | std::uint64_t(k & 0x1FFFFF);
   };

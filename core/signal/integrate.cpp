@@ -35,6 +35,7 @@
 #include <tuple>
 #include <vector>
 
+#include "core/clamped_cast.hpp"
 #include "core/format.hpp"
 #include "core/signal/butterworth.hpp"
 #include "core/signal/fft.hpp"
@@ -46,10 +47,9 @@ namespace railcm {
 // The fit is short against the high-pass's time scale, long enough to average the noise down.
 double integrate_end_level(ConstVecRef x, double fs, double f_level, bool at_end) {
   const Eigen::Index n = x.size();
-  // Clamped in double before the cast: fs / f_level may be far beyond any index (ts_integrate
-  // with fs = 1e30 Hz: undefined behaviour, found by -fsanitize=float-cast-overflow); at most n.
-  const double wanted = std::clamp(fs / (20.0 * f_level), 2.0, static_cast<double>(std::max<Eigen::Index>(n, 2)));
-  const Eigen::Index k = std::min<Eigen::Index>(static_cast<Eigen::Index>(wanted), n);
+  // fs / f_level may be far beyond any index (ts_integrate with fs = 1e30 Hz); at most n.
+  const Eigen::Index k =
+      std::min(clamped_cast<Eigen::Index>(fs / (20.0 * f_level), 2, std::max<Eigen::Index>(n, 2)), n);
   double st = 0, sx = 0, stt = 0, stx = 0;
   for (Eigen::Index j = 0; j < k; ++j) {  // t = distance from the end sample
     const double t = static_cast<double>(j), v = at_end ? x[n - 1 - j] : x[j];
