@@ -68,17 +68,17 @@ struct PlyElement {
   std::vector<PlyProperty> properties;
 };
 
-bool is_integer_type(const std::string& t) {
-  return t == "char" || t == "uchar" || t == "int8" || t == "uint8" || t == "short" || t == "ushort" ||
-         t == "int16" || t == "uint16" || t == "int" || t == "uint" || t == "int32" || t == "uint32";
-}
-
 int type_size(const std::string& t) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
   if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
   if (t == "double" || t == "float64") return 8;
   return 0;
+}
+
+// PLY's known types but its floating ones (float, float32, float64, double).
+bool is_integer_type(const std::string& t) {
+  return type_size(t) != 0 && t.find("float") == std::string::npos && t != "double";
 }
 
 double read_binary(const char* p, const std::string& t) {

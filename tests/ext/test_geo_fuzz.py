@@ -179,6 +179,11 @@ def fuzz_main(seed, n_queries, n_files, db_path, tmp, real_scan=None):
         if problem and (name, problem[0]) not in anomalies:
             anomalies[(name, problem[0])] = "case %s %s(%s): %s" % (label, name, described, problem[1])
 
+    def scan_stored(crossing):
+        return conn.execute("SELECT (SELECT count(*) FROM crossing_scans WHERE crossing_id = ?) + "
+                            "(SELECT count(*) FROM crossing_profiles WHERE crossing_id = ?)",
+                            (crossing, crossing)).fetchone()[0] > 0
+
     costly_valid = 0
     for case in range(n_queries):
         name, kinds, kind = QUERIES[int(rng.integers(0, len(QUERIES)))]
@@ -202,11 +207,8 @@ def fuzz_main(seed, n_queries, n_files, db_path, tmp, real_scan=None):
                    '{"max_gap": 0.1}', '{"outlier_radius": 1e300}'][int(rng.integers(0, 6))]
         args = [crossing, int(rng.integers(0, 2 ** 31)), path] + ([options] if options else [])
 
-        def stored(crossing=crossing):
-            return conn.execute("SELECT (SELECT count(*) FROM crossing_scans WHERE crossing_id = ?) + "
-                                "(SELECT count(*) FROM crossing_profiles WHERE crossing_id = ?)",
-                                (crossing, crossing)).fetchone()[0] > 0
-        call(case, "geo_import_scan", "SELECT geo_import_scan(%s)" % ", ".join("?" * len(args)), args, stored)
+        call(case, "geo_import_scan", "SELECT geo_import_scan(%s)" % ", ".join("?" * len(args)), args,
+             lambda crossing=crossing: scan_stored(crossing))
 
     # A real scan (railcm-geometry's nominal crossing), whole and with its points disturbed: the
     # pipeline's later stages (frame fit, grid, profiles) on hostile but parseable data.
@@ -235,13 +237,9 @@ def fuzz_main(seed, n_queries, n_files, db_path, tmp, real_scan=None):
             with open(path, "wb") as f:
                 f.write(data)
             crossing = "REAL %d" % case
-
-            def stored(crossing=crossing):
-                return conn.execute("SELECT (SELECT count(*) FROM crossing_scans WHERE crossing_id = ?) + "
-                                    "(SELECT count(*) FROM crossing_profiles WHERE crossing_id = ?)",
-                                    (crossing, crossing)).fetchone()[0] > 0
             before = outcomes["value"]
-            call("real scan, " + how, "geo_import_scan", "SELECT geo_import_scan(?, 1, ?)", [crossing, path], stored)
+            call("real scan, " + how, "geo_import_scan", "SELECT geo_import_scan(?, 1, ?)", [crossing, path],
+                 lambda crossing=crossing: scan_stored(crossing))
             if how == "as made" and outcomes["value"] == before:
                 anomalies[("geo_import_scan", "the undisturbed scan was refused")] = path
 
