@@ -17,7 +17,10 @@ if(RAILCM_SANITIZE)
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
-add_compile_options(-Wall -Wextra)
+# -fno-semantic-interposition: no one replaces our functions at load time, so GCC may inline
+# and bind calls between them even in position-independent code (the extension's warm chain
+# about 2 % faster, the same bits: docs/benchmarks.md, twelfth session).
+add_compile_options(-Wall -Wextra -fno-semantic-interposition)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
@@ -106,6 +109,9 @@ file(GLOB RAILCM_EXT_SOURCES CONFIGURE_DEPENDS ext/*.cpp)
 add_library(railcm MODULE ${RAILCM_EXT_SOURCES})
 set_target_properties(railcm PROPERTIES PREFIX "" OUTPUT_NAME railcm)
 target_link_libraries(railcm PRIVATE railcm_core PkgConfig::SQLITE3 Threads::Threads)
+# core/'s symbols stay inside the extension (hidden, bound locally: no PLT or GOT indirection);
+# it exports its entry point and the C++ runtime's templates only.
+target_link_options(railcm PRIVATE -Wl,--exclude-libs,ALL -Wl,-Bsymbolic)
 target_include_directories(railcm PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # GCC 12 reports a false maybe-uninitialized inside std::variant<..., std::string> copies.
 target_compile_options(railcm PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
