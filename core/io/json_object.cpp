@@ -1,9 +1,8 @@
 #include "core/io/json_object.hpp"
 
-#include <cctype>
-#include <charconv>
-#include <cmath>
 #include <set>
+
+#include "core/io/json_number.hpp"
 
 namespace railcm {
 namespace {
@@ -92,19 +91,26 @@ class Parser {
     if (word("true")) return value = true, Status::Ok();
     if (word("false")) return value = false, Status::Ok();
     if (word("null")) return value = JsonNull{}, Status::Ok();
-    size_t j = i_;
-    while (j < s_.size() && (std::isdigit(static_cast<unsigned char>(s_[j])) || s_[j] == '-' || s_[j] == '+' ||
-                             s_[j] == '.' || s_[j] == 'e' || s_[j] == 'E')) {
-      ++j;
+    return number(key, value);
+  }
+
+  // A number as JSON writes it (json_number.hpp), ending where the value does.
+  Status number(const std::string& key, JsonScalar& value) {
+    const JsonNumber n = read_json_number(s_.substr(i_));
+    if (n.outcome == JsonNumber::Outcome::kTooLarge) {
+      return fail("the value of \"" + key + "\" is too large for a double (beyond 1.8e308 in magnitude)");
     }
-    double number = 0;
-    const char* first = s_.data() + i_;
-    const auto [ptr, ec] = std::from_chars(first, s_.data() + j, number);
-    if (ec != std::errc() || ptr != s_.data() + j || j == i_ || !std::isfinite(number)) {
-      return fail("the value of \"" + key + "\" is not a number, a string, true, false or null");
+    const size_t end = i_ + n.length;
+    const bool ends = end == s_.size() || s_[end] == ',' || s_[end] == '}' || s_[end] == ' ' || s_[end] == '\t' ||
+                      s_[end] == '\n' || s_[end] == '\r';
+    if (n.outcome != JsonNumber::Outcome::kNumber || !ends) {
+      size_t stop = i_;
+      while (stop < s_.size() && stop - i_ < 24 && s_[stop] != ',' && s_[stop] != '}' && s_[stop] != ' ') ++stop;
+      return fail("the value of \"" + key + "\" is not a number, a string, true, false or null: found '" +
+                  std::string(s_.substr(i_, stop - i_)) + "'");
     }
-    i_ = j;
-    value = number;
+    i_ = end;
+    value = n.value;
     return Status::Ok();
   }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/format.hpp"
+#include "core/io/json_number.hpp"
 
 namespace railcm {
 namespace {
@@ -65,11 +66,14 @@ Status parse_json_array(std::string_view text, Vec& samples) {
     for (size_t i = 0; i <= s.size(); ++i) {
       if (i == s.size() || s[i] == ',') {
         const std::string_view item = trim(s.substr(start, i - start));
-        double value;
-        if (item.empty() || item.front() == '+' || !parse_number(item, value)) {
+        const JsonNumber n = read_json_number(item);
+        if (n.outcome == JsonNumber::Outcome::kTooLarge) {
+          return Status::Error("element " + std::to_string(values.size()) + " of the JSON array is too large for a double: " + quoted(item));
+        }
+        if (n.outcome != JsonNumber::Outcome::kNumber || n.length != item.size()) {
           return Status::Error("element " + std::to_string(values.size()) + " of the JSON array is not a finite number: " + quoted(item));
         }
-        values.push_back(value);
+        values.push_back(n.value);
         start = i + 1;
       }
     }

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace railcm {
 namespace {
 
@@ -32,10 +34,52 @@ TEST(JsonObject, ErrorsSayWhereAndWhat) {
   EXPECT_NE(error(R"({"a": {"b": 1}})").find("\"a\" must be a number or a string"), std::string::npos);
   EXPECT_NE(error(R"({"a": 1, "a": 2})").find("given twice"), std::string::npos);
   EXPECT_NE(error(R"({"a": 1)").find("expected ',' or '}'"), std::string::npos);
-  EXPECT_NE(error(R"({"a": 1e999})").find("\"a\" is not a number"), std::string::npos);
+  EXPECT_NE(error(R"({"a": 1e999})").find("\"a\" is too large for a double"), std::string::npos);
+  EXPECT_NE(error(R"({"a": 007})").find("\"a\" is not a number, a string, true, false or null: found '007'"),
+            std::string::npos);
   EXPECT_NE(error(R"({"a": 1} x)").find("unexpected text"), std::string::npos);
   EXPECT_NE(error(R"({"a": "b)").find("unterminated"), std::string::npos);
   EXPECT_NE(error("").find("character 1"), std::string::npos);
+}
+
+// Numbers as RFC 8259 writes them, what Python's json and other readers accept
+// (tests/ext/test_json_params.py compares the two on mutated texts).
+TEST(JsonObject, ReadsNumbersAsJsonReadersDo) {
+  std::vector<JsonMember> m;
+  auto number = [&](const std::string& text, double& value) {
+    const Status s = parse_flat_json_object("{\"a\": " + text + "}", m);
+    if (s.ok()) value = std::get<double>(m[0].value);
+    return s.ok();
+  };
+  double v = 0;
+  for (const char* bad : {"007", "00", "01.5", "1.", ".5", "-.5", "+1", "-", "1e", "1e+", "0x10", "1_000", "Infinity",
+                          "NaN", "1.5.2", "1e5e5", "--1", "1e999", "-1e999"}) {
+    EXPECT_FALSE(number(bad, v)) << bad << " read as " << v;
+  }
+  ASSERT_TRUE(number("-0", v));
+  EXPECT_TRUE(v == 0 && std::signbit(v));
+  ASSERT_TRUE(number("1E+5", v));
+  EXPECT_EQ(v, 1e5);
+  ASSERT_TRUE(number("2e-1", v));
+  EXPECT_EQ(v, 0.2);
+  ASSERT_TRUE(number("4.9e-324", v));  // the least subnormal
+  EXPECT_EQ(v, 4.9e-324);
+  // Too small for a double: zero, keeping the sign, as Python's json reads it.
+  for (const char* tiny : {"1e-400", "2e-324", "0.000000000000000000000000000000000000000000000000000001e-300",
+                           "123e-99999999999999999999"}) {
+    ASSERT_TRUE(number(tiny, v)) << tiny;
+    EXPECT_EQ(v, 0.0) << tiny;
+    EXPECT_FALSE(std::signbit(v)) << tiny;
+  }
+  ASSERT_TRUE(number("-1e-400", v));
+  EXPECT_TRUE(v == 0 && std::signbit(v));
+  // Large but in range; past it by digits alone, or by a huge exponent.
+  ASSERT_TRUE(number("1.7976931348623157e308", v));
+  EXPECT_EQ(v, 1.7976931348623157e308);
+  EXPECT_FALSE(number("1" + std::string(400, '0'), v));
+  EXPECT_FALSE(number("0.5e99999999999999999999", v));
+  ASSERT_TRUE(number("0e99999999999999999999", v));
+  EXPECT_EQ(v, 0.0);
 }
 
 }  // namespace
