@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/format.hpp"
+#include "ext/sql_exec.hpp"
 
 namespace railcm::ext {
 namespace {
@@ -25,7 +26,7 @@ class Query {
   Query& operator=(const Query&) = delete;
   bool ok() const { return error_.empty(); }
   Status status(const std::string& what) const {
-    return ok() ? Status::Ok() : Status::Error(what + ": SQL: " + error_);
+    return ok() ? Status::Ok() : Status::Error(what + ": SQL: " + sql_message(error_));
   }
   sqlite3_stmt* get() const { return stmt_; }
   // 1: a row, 0: done, -1: error (kept for status()).
@@ -60,7 +61,7 @@ Status exec(sqlite3* db, const char* sql, const std::string& what) {
   if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
     const std::string message = error ? error : sqlite3_errmsg(db);
     sqlite3_free(error);
-    return Status::Error(what + ": SQL: " + message);
+    return Status::Error(what + ": SQL: " + sql_message(message));
   }
   return Status::Ok();
 }

@@ -2,12 +2,18 @@
 
 namespace railcm::ext {
 
+std::string sql_message(const std::string& message) {
+  if (message.rfind("no such table: ", 0) != 0) return message;
+  return message + " (the database lacks railcm's schema or a part of it: read sql/schema.sql, or run "
+                   "SELECT railcm_migrate(), on it first)";
+}
+
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what) {
   char* error = nullptr;
   if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
     const std::string message = error ? error : sqlite3_errmsg(db);
     sqlite3_free(error);
-    call.fail(std::string(what ? what : "SQL") + ": " + message);
+    call.fail(std::string(what ? what : "SQL") + ": " + sql_message(message));
   }
 }
 
@@ -34,7 +40,7 @@ void Statement::reset() {
   sqlite3_clear_bindings(stmt_);
 }
 
-void Statement::fail() const { call_.fail(std::string("SQL: ") + sqlite3_errmsg(db_)); }
+void Statement::fail() const { call_.fail("SQL: " + sql_message(sqlite3_errmsg(db_))); }
 
 Transaction::Transaction(const Call& call, sqlite3* db, const char* begin) : call_(call), db_(db) {
   exec_or_fail(call_, db_, begin);

@@ -8,6 +8,10 @@
 
 namespace railcm::ext {
 
+// SQLite's error message, with what to do when the table it misses is one of railcm's schema's
+// (a database the schema was never read into, or an older version's without a newer table).
+std::string sql_message(const std::string& message);
+
 // Runs every statement of sql; on failure: "<fn>: <what>: <sqlite message>".
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what = nullptr);
 // The first column of the first row as an integer (0 when there is no row).

@@ -611,6 +611,43 @@ def fuzz_main(seed, n_inputs):
     fuzz_report(outcomes["value"], outcomes["error"], anomalies)
 
 
+class NoSchema(SqlTestCase):
+    """Functions that read or write railcm's tables, on a database the schema was never read
+    into: an error that names the missing table and says what to do, not SQLite's bare one."""
+
+    CALLS = [
+        ("geo_wheel_z", "SELECT geo_wheel_z('S1002', 0.0)"),
+        ("geo_cone_angle", "SELECT geo_cone_angle('S1002')"),
+        ("geo_trajectory", "SELECT count(*) FROM geo_trajectory('NOMINAL', 'S1002')"),
+        ("geo_transition", "SELECT geo_transition('NOMINAL', 'S1002')"),
+        ("geo_dip_angle", "SELECT geo_dip_angle('NOMINAL', 'S1002')"),
+        ("geo_height_difference", "SELECT geo_height_difference('NOMINAL', 0.5, -0.0325, 0.0325)"),
+        ("geo_fatigue_area", "SELECT geo_fatigue_area('NOMINAL')"),
+        ("mbs_summary", "SELECT mbs_summary('{\"crossing_id\": \"NOMINAL\", \"wheel_id\": \"S1002\"}')"),
+        ("mbs_reference", "SELECT mbs_reference('NOMINAL')"),
+        ("mbs_calibrate", "SELECT mbs_calibrate('NOMINAL')"),
+        ("mbs_process_requests", "SELECT mbs_process_requests()"),
+        ("cm_refresh", "SELECT cm_refresh()"),
+    ]
+
+    def test_each_names_the_table_and_the_remedy(self):
+        for name, sql in self.CALLS:
+            with self.subTest(name):
+                message = self.assertSqlError(sql, (), name + ":", "no such table: ", "railcm_migrate()")
+                self.assertIsNone(classify_sql_error(name, message), message)
+
+    def test_with_the_schema_the_hint_is_gone(self):
+        conn = connect()
+        conn.execute("SELECT railcm_migrate()").fetchall()
+        for name, sql in self.CALLS:
+            with self.subTest(name):
+                try:
+                    conn.execute(sql).fetchall()
+                except sqlite3.OperationalError as e:
+                    self.assertNotIn("no such table", str(e))
+        conn.close()
+
+
 class Fuzz(unittest.TestCase):
 
     def test_garbage_never_crashes(self):
