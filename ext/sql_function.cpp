@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/format.hpp"
+#include "core/io/utf8.hpp"
 
 namespace railcm::ext {
 namespace {
@@ -88,27 +89,11 @@ std::string encode_float32(const Vec& samples, std::vector<unsigned char>& bytes
 std::string message_text(std::string_view bytes) {
   std::string out;
   out.reserve(bytes.size());
-  const auto cont = [&](size_t i) { return i < bytes.size() && (static_cast<unsigned char>(bytes[i]) & 0xC0) == 0x80; };
   for (size_t i = 0; i < bytes.size();) {
-    const unsigned char c = static_cast<unsigned char>(bytes[i]);
-    // Length of a well-formed sequence starting here (RFC 3629: no overlongs, no surrogates,
-    // nothing above U+10FFFF), 0 if there is none.
-    size_t n = 0;
-    if (c >= 0x01 && c <= 0x7F) {
-      n = 1;
-    } else if (c >= 0xC2 && c <= 0xDF) {
-      n = cont(i + 1) ? 2 : 0;
-    } else if (c >= 0xE0 && c <= 0xEF) {
-      const unsigned char d = i + 1 < bytes.size() ? static_cast<unsigned char>(bytes[i + 1]) : 0;
-      const bool second = c == 0xE0 ? (d >= 0xA0 && d <= 0xBF) : c == 0xED ? (d >= 0x80 && d <= 0x9F) : cont(i + 1);
-      n = second && cont(i + 2) ? 3 : 0;
-    } else if (c >= 0xF0 && c <= 0xF4) {
-      const unsigned char d = i + 1 < bytes.size() ? static_cast<unsigned char>(bytes[i + 1]) : 0;
-      const bool second = c == 0xF0 ? (d >= 0x90 && d <= 0xBF) : c == 0xF4 ? (d >= 0x80 && d <= 0x8F) : cont(i + 1);
-      n = second && cont(i + 2) && cont(i + 3) ? 4 : 0;
-    }
+    const size_t n = utf8_sequence_length(bytes, i);
     if (n == 0) {
       static const char kHex[] = "0123456789abcdef";
+      const unsigned char c = static_cast<unsigned char>(bytes[i]);
       out += "\\x";
       out += kHex[c >> 4];
       out += kHex[c & 0xF];

@@ -3,6 +3,7 @@
 #include <set>
 
 #include "core/io/json_number.hpp"
+#include "core/io/utf8.hpp"
 
 namespace railcm {
 namespace {
@@ -55,27 +56,58 @@ class Parser {
     if (s_.substr(i_, w.size()) == w) return i_ += w.size(), true;
     return false;
   }
+  // A string: UTF-8 (RFC 8259's only encoding), escapes \" \\ \/ \b \f \n \r \t and \uXXXX (a
+  // surrogate pair for a code point above U+FFFF, as Python's json.dumps writes non-ASCII).
   Status string(std::string& out) {
     if (!eat('"')) return fail("expected a string in double quotes");
     while (i_ < s_.size() && s_[i_] != '"') {
-      char c = s_[i_++];
-      if (static_cast<unsigned char>(c) < 0x20) return fail("control character in a string");
-      if (c == '\\') {
-        if (i_ >= s_.size()) break;
-        const char e = s_[i_++];
-        switch (e) {
-          case '"': case '\\': case '/': c = e; break;
-          case 'n': c = '\n'; break;
-          case 't': c = '\t'; break;
-          case 'r': c = '\r'; break;
-          case 'b': c = '\b'; break;
-          case 'f': c = '\f'; break;
-          default: return fail(std::string("unsupported escape \\") + e);
-        }
+      const unsigned char c = static_cast<unsigned char>(s_[i_]);
+      if (c < 0x20) return fail("control character in a string");
+      if (c != '\\') {
+        const size_t n = utf8_sequence_length(s_, i_);
+        if (n == 0) return fail("a string's bytes are not valid UTF-8");
+        out.append(s_.substr(i_, n));
+        i_ += n;
+        continue;
       }
-      out += c;
+      if (++i_ >= s_.size()) break;
+      const char e = s_[i_++];
+      switch (e) {
+        case '"': case '\\': case '/': out += e; break;
+        case 'n': out += '\n'; break;
+        case 't': out += '\t'; break;
+        case 'r': out += '\r'; break;
+        case 'b': out += '\b'; break;
+        case 'f': out += '\f'; break;
+        case 'u': {
+          char32_t unit = 0;
+          RAILCM_RETURN_IF_ERROR(hex4(unit));
+          if (unit >= 0xDC00 && unit <= 0xDFFF) return fail("\\u escape of a lone low surrogate");
+          if (unit >= 0xD800 && unit <= 0xDBFF) {
+            char32_t low = 0;
+            if (!word("\\u")) return fail("\\u escape of a high surrogate not followed by a low one");
+            RAILCM_RETURN_IF_ERROR(hex4(low));
+            if (low < 0xDC00 || low > 0xDFFF) return fail("\\u escape of a high surrogate not followed by a low one");
+            unit = 0x10000 + ((unit - 0xD800) << 10) + (low - 0xDC00);
+          }
+          append_utf8(out, unit);
+          break;
+        }
+        default: return fail(std::string("unknown escape \\") + e);
+      }
     }
     if (!eat('"')) return fail("unterminated string");
+    return Status::Ok();
+  }
+  // The four hexadecimal digits of a \u escape.
+  Status hex4(char32_t& unit) {
+    unit = 0;
+    for (int k = 0; k < 4; ++k, ++i_) {
+      const char h = i_ < s_.size() ? s_[i_] : '\0';
+      const int digit = h >= '0' && h <= '9' ? h - '0' : h >= 'a' && h <= 'f' ? h - 'a' + 10 : h >= 'A' && h <= 'F' ? h - 'A' + 10 : -1;
+      if (digit < 0) return fail("\\u escape needs four hexadecimal digits");
+      unit = unit * 16 + static_cast<char32_t>(digit);
+    }
     return Status::Ok();
   }
   Status scalar(const std::string& key, JsonScalar& value) {

@@ -1,5 +1,7 @@
 // A flat JSON object, {"key": number | "text" | true | false | null, ...}: what simulation
 // parameters and options look like. Nested objects and arrays are refused with the key named.
+// It reads what RFC 8259 writes: numbers as json_number.hpp reads them, strings in UTF-8 with
+// every JSON escape (\uXXXX and surrogate pairs too), kept as UTF-8.
 #pragma once
 
 #include <string>

@@ -7,8 +7,7 @@ The texts are flat objects whose first key is one no function knows ("zz_sentine
 text our parser accepts fails at once on that key ("unknown simulator parameter") and a text it
 refuses fails with "invalid JSON at character N"; nothing is simulated. For each text the two
 must agree: our parser accepts exactly the flat objects (scalar values, no key twice, finite
-numbers) that Python's parser reads. The one documented difference, no \\u escapes, is left out
-of the comparison (the texts holding one are still sent, for the no-crash check).
+numbers, strings that are Unicode: no lone surrogate) that Python's parser reads.
 
 The other functions taking JSON (mbs_reference, mbs_calibrate, mbs_frf, mbs_simulate,
 geo_import_scan's options) get the same texts with a crossing or scan that does not exist: each
@@ -32,8 +31,10 @@ BASES = [
     '}',
     ',"zz_e":0,"zz_f":-0,"zz_g":0.25,"zz_h":12345678901234567890}',
     ' ,\n\t"zz_\u00e9": "\u20ac", "zz_i": 2.2250738585072014e-308 }\r\n',
+    ', "zz_u": "\\u00e9\\u20AC\\ud83d\\ude00\\u0041\\u0000", "zz_\\u0076": 1}',
 ]
-ALPHABET = list('{}[]:,"\\ \n\t0123456789-+.eEtrufalsnbx/') + ["\x01", "\x1f", "\x7f", "\u00e9", "\u20ac"]
+ALPHABET = list('{}[]:,"\\ \n\t0123456789-+.eEtrufalsnbx/cdDA') + ["\x01", "\x1f", "\x7f", "\u00e9", "\u20ac",
+                                                                    "\\u", "\\ud83d", "\\ude00", "\\u0000", "\U0001f600"]
 NUMBERS = ["007", "00", "0", "-0", "1.", ".5", "-.5", "1e", "1e+", "1E-5", "+1", "1e999", "-1e999", "1e-999",
            "-", "0x10", "1_000", "Infinity", "-Infinity", "NaN", "1.0e+308", "4.9e-324", "1e-400", "01.5",
            "123456789012345678901234567890", "1" + "0" * 400, "0." + "0" * 400 + "1", "2e-1", "-0.0e-0"]
@@ -52,9 +53,10 @@ OTHERS = [
 
 def python_accepts(text):
     """True when Python's json reads `text` as a flat object of finite numbers, strings, true,
-    false and null with no key twice; None for a text with a \\u escape (left out)."""
-    if "\\u" in text:
-        return None
+    false and null with no key twice, every string Unicode (Python keeps a lone surrogate that
+    \\u escapes write; no UTF-8 holds one, so railcm refuses it)."""
+    def unicode(string):
+        return not any(0xD800 <= ord(ch) <= 0xDFFF for ch in string)
 
     def pairs(members):
         keys = [k for k, _ in members]
@@ -70,6 +72,8 @@ def python_accepts(text):
     except (ValueError, RecursionError):
         return False
     if not isinstance(value, dict):
+        return False
+    if not all(unicode(k) for k in value) or not all(unicode(v) for v in value.values() if isinstance(v, str)):
         return False
     for v in value.values():
         if isinstance(v, (dict, list)):
@@ -148,7 +152,7 @@ def fuzz_main(seed, n, n_others):
     conn.load_extension(EXT)
     values = errors = 0
     anomalies = {}
-    counts = {"both accept": 0, "both refuse": 0, "left out": 0}
+    counts = {"both accept": 0, "both refuse": 0}
     for k, text in enumerate(texts(seed, n)):
         print("INPUT mbs_summary %r" % text, flush=True)
         try:
@@ -167,9 +171,7 @@ def fuzz_main(seed, n, n_others):
         if ours and "zz_sentinel" not in message:
             anomalies.setdefault(("mbs_summary", "accepted, but not stopped at the first key"), "%r -> %s" % (text, message))
         theirs = python_accepts(text)
-        if theirs is None:
-            counts["left out"] += 1
-        elif ours != theirs:
+        if ours != theirs:
             what = "accepted what Python refuses" if ours else "refused what Python reads"
             anomalies.setdefault(("mbs_summary", what), "%r -> %s" % (text, message))
         else:
@@ -237,7 +239,9 @@ class JsonParams(unittest.TestCase):
                      '{"a": 1, "a": 2}', '{"a": [1]}', '{"a": {"b": 1}}', "[]", '{"a": 1} x', '{"a": "\x01"}',
                      '{"a": 1' + "0" * 400 + "}"]:
             self.assertFalse(python_accepts(text), text)
-        self.assertIsNone(python_accepts('{"a": "\\u0041"}'))
+        self.assertTrue(python_accepts('{"a": "\\u0041\\ud83d\\ude00"}'))
+        self.assertFalse(python_accepts('{"a": "\\ud83d"}'))
+        self.assertFalse(python_accepts('{"\\udc00": 1}'))
         self.assertEqual(python_reads_array("[1, -0, 1e-400, -1e-400]").tobytes(),
                          np.array([1, -0.0, 0, -0.0], "<f4").tobytes())
         for text in ["[1e39]", "[true]", '["1"]', "[[1]]", "[1,]", "[007]", "{}", "[NaN]"]:

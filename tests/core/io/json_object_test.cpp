@@ -42,6 +42,33 @@ TEST(JsonObject, ErrorsSayWhereAndWhat) {
   EXPECT_NE(error("").find("character 1"), std::string::npos);
 }
 
+TEST(JsonObject, StringsAreUtf8WithEveryJsonEscape) {
+  std::vector<JsonMember> m;
+  ASSERT_TRUE(parse_flat_json_object(R"({"k\u00e9": "\u0041\u00e9\u20ac\ud834\udd1e\/\b\f\n\r\t", "z": "\u0000"})", m).ok());
+  EXPECT_EQ(m[0].key, "k\xc3\xa9");
+  EXPECT_EQ(std::get<std::string>(m[0].value), "A\xc3\xa9\xe2\x82\xac\xf0\x9d\x84\x9e/\b\f\n\r\t");
+  EXPECT_EQ(std::get<std::string>(m[1].value), std::string(1, '\0'));
+  // Raw UTF-8 is kept as it is.
+  ASSERT_TRUE(parse_flat_json_object("{\"a\": \"\xc3\xa9\xe2\x82\xac\xf0\x9d\x84\x9e\"}", m).ok());
+  EXPECT_EQ(std::get<std::string>(m[0].value), "\xc3\xa9\xe2\x82\xac\xf0\x9d\x84\x9e");
+  auto error = [&](const std::string& value) {
+    const Status s = parse_flat_json_object("{\"a\": \"" + value + "\"}", m);
+    return s.ok() ? std::string("ok") : s.message();
+  };
+  for (const char* lone : {"\\ud800", "\\udc00", "\\ud800\\u0041", "\\ud800x"}) {
+    EXPECT_NE(error(lone).find("surrogate"), std::string::npos) << lone;
+  }
+  for (const char* short_hex : {"\\u12", "\\uZZZZ", "\\u00g0"}) {
+    EXPECT_NE(error(short_hex).find("four hexadecimal digits"), std::string::npos) << short_hex;
+  }
+  EXPECT_NE(error("\\x41").find("unknown escape"), std::string::npos);
+  // Bytes that are no UTF-8: a lone byte above 0x7f, an overlong NUL, a surrogate, a cut
+  // sequence, a code point above U+10FFFF.
+  for (const char* bytes : {"\xff", "\x80", "\xc0\x80", "\xed\xa0\x80", "\xe2\x82", "\xf4\x90\x80\x80"}) {
+    EXPECT_NE(error(bytes).find("not valid UTF-8"), std::string::npos) << error(bytes);
+  }
+}
+
 // Numbers as RFC 8259 writes them, what Python's json and other readers accept
 // (tests/ext/test_json_params.py compares the two on mutated texts).
 TEST(JsonObject, ReadsNumbersAsJsonReadersDo) {
