@@ -45,8 +45,9 @@ class Parser {
   Status fail(const std::string& what) const {
     return Status::Error("invalid JSON at character " + std::to_string(i_ + 1) + ": " + what);
   }
+  static bool blank(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }  // JSON's whitespace
   void skip() {
-    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\t' || s_[i_] == '\n' || s_[i_] == '\r')) ++i_;
+    while (i_ < s_.size() && blank(s_[i_])) ++i_;
   }
   bool eat(char c) {
     if (i_ < s_.size() && s_[i_] == c) return ++i_, true;
@@ -133,11 +134,10 @@ class Parser {
       return fail("the value of \"" + key + "\" is too large for a double (beyond 1.8e308 in magnitude)");
     }
     const size_t end = i_ + n.length;
-    const bool ends = end == s_.size() || s_[end] == ',' || s_[end] == '}' || s_[end] == ' ' || s_[end] == '\t' ||
-                      s_[end] == '\n' || s_[end] == '\r';
+    const bool ends = end == s_.size() || s_[end] == ',' || s_[end] == '}' || blank(s_[end]);
     if (n.outcome != JsonNumber::Outcome::kNumber || !ends) {
       size_t stop = i_;
-      while (stop < s_.size() && stop - i_ < 24 && s_[stop] != ',' && s_[stop] != '}' && s_[stop] != ' ') ++stop;
+      while (stop < s_.size() && stop - i_ < 24 && s_[stop] != ',' && s_[stop] != '}' && !blank(s_[stop])) ++stop;
       return fail("the value of \"" + key + "\" is not a number, a string, true, false or null: found '" +
                   std::string(s_.substr(i_, stop - i_)) + "'");
     }
