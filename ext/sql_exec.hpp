@@ -36,8 +36,15 @@ class Statement {
   sqlite3_stmt* stmt_ = nullptr;
 };
 
+// At least this long a transaction waits for another connection's write transaction to end
+// (an ingest committing a file while a refresh runs), or as long as the connection's own busy
+// timeout (PRAGMA busy_timeout) when that is longer.
+inline constexpr int kMinWriteLockWaitMs = 10000;
+
 class Transaction {
  public:
+  // begin "BEGIN IMMEDIATE" takes the write lock at once, waiting for it as said above; an error
+  // after that wait says how long it waited.
   Transaction(const Call& call, sqlite3* db, const char* begin = "BEGIN IMMEDIATE");
   ~Transaction();  // rolls back if not committed
   void commit();

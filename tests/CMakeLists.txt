@@ -8,7 +8,7 @@ set(RAILCM_TEST_COST_sim 30)          # under ASan: Convergence 85 s, Plausibili
 set(RAILCM_TEST_COST_py.test_demo 150)  # per seed, Release only (skipped under ASan)
 set(RAILCM_TEST_COST_py.test_calibration 95)
 set(RAILCM_TEST_COST_py.test_report 80)
-set(RAILCM_TEST_COST_py.test_refresh 45)
+set(RAILCM_TEST_COST_py.test_refresh 60)
 set(RAILCM_TEST_COST_py.test_reference 35)
 set(RAILCM_TEST_COST_py.test_geo 20)
 set(RAILCM_TEST_COST_py.test_geo_fuzz 20)

@@ -132,6 +132,60 @@ class RefreshTest(unittest.TestCase):
         shell(db, "SELECT cm_refresh(2)")
         self.assertEqual(self.metrics(db), self.metrics(self.reference))
 
+    def locked_by_another_writer(self, name):
+        """A copy without metrics and a second connection holding its write transaction."""
+        db = self.copy_without_metrics(name)
+        writer = sqlite3.connect(db, isolation_level=None, check_same_thread=False)
+        writer.execute("BEGIN IMMEDIATE")
+        writer.execute("UPDATE crossings SET name = name")
+        return db, writer
+
+    def test_waits_for_another_writer_and_gives_the_same_metrics(self):
+        # An ingest committing while the refresh runs: the shell's busy timeout is 0, so only
+        # railcm's own wait (kMinWriteLockWaitMs, ext/sql_exec.hpp) keeps the refresh going.
+        db, writer = self.locked_by_another_writer("waits.db")
+        import threading
+        release = threading.Timer(1.5, lambda: writer.execute("COMMIT"))
+        release.start()
+        shell(db, "SELECT cm_refresh()")
+        release.join()
+        writer.close()
+        self.assertEqual(self.metrics(db), self.metrics(self.reference))
+
+    def test_gives_up_on_a_writer_that_keeps_the_lock(self):
+        db, writer = self.locked_by_another_writer("locked.db")
+        start = time.time()
+        done = shell(db, "SELECT cm_refresh()", check=False)
+        waited = time.time() - start
+        writer.execute("ROLLBACK")
+        writer.close()
+        self.assertNotEqual(done.returncode, 0)
+        self.assertIn("cm_refresh: SQL: database is locked: another connection held its write transaction for",
+                      done.stderr)
+        self.assertGreater(waited, 10.0)
+        self.assertLess(waited, 120.0)
+        conn = sqlite3.connect(db)
+        self.assertEqual(conn.execute("SELECT count(*) FROM passage_metrics").fetchone()[0], 0)
+        conn.close()
+
+    def test_interrupt_ends_the_wait(self):
+        db, writer = self.locked_by_another_writer("interrupt-wait.db")
+        conn = sqlite3.connect(db, check_same_thread=False, isolation_level=None)
+        conn.enable_load_extension(True)
+        conn.load_extension(EXT)
+        import threading
+        interrupt = threading.Timer(2.0, conn.interrupt)  # Ctrl-C in the shell, while it waits
+        start = time.time()
+        interrupt.start()
+        with self.assertRaises(sqlite3.OperationalError) as e:
+            conn.execute("SELECT cm_refresh(1)").fetchall()
+        interrupt.join()
+        self.assertLess(time.time() - start, 9.0, "the interrupt did not end the wait")
+        self.assertIn("interrupt", str(e.exception).lower())
+        writer.execute("ROLLBACK")
+        writer.close()
+        conn.close()
+
     def test_refuses_inside_a_transaction_or_a_writing_statement(self):
         db = os.path.join(self.tmp, "refuse.db")
         shutil.copy(self.reference, db)
