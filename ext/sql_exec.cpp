@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <string_view>
 #include <thread>
 
 #include "core/format.hpp"
@@ -51,26 +50,22 @@ void Statement::reset() {
 void Statement::fail() const { call_.fail("SQL: " + sql_message(sqlite3_errmsg(db_))); }
 
 Transaction::Transaction(const Call& call, sqlite3* db, const char* begin) : call_(call), db_(db) {
-  if (std::string_view(begin) != "BEGIN IMMEDIATE") {
-    exec_or_fail(call_, db_, begin);
-    open_ = true;
-    return;
-  }
   // SQLite has already waited the connection's busy timeout inside each attempt; the loop makes
   // the wait at least kMinWriteLockWaitMs, in steps of up to 50 ms. An interrupt ends it (the
-  // attempt then fails with SQLITE_INTERRUPT, not SQLITE_BUSY).
-  const long long timeout = query_int(call_, db_, "PRAGMA busy_timeout");
+  // attempt then fails with SQLITE_INTERRUPT, not SQLITE_BUSY). Only a begin that takes the
+  // write lock (BEGIN IMMEDIATE) can meet SQLITE_BUSY here.
   const auto start = std::chrono::steady_clock::now();
-  const auto wait = std::chrono::milliseconds(std::max<long long>(timeout, kMinWriteLockWaitMs));
+  long long wait_ms = -1;  // read on the first refusal
   for (int step_ms = 1;; step_ms = std::min(2 * step_ms, 50)) {
     char* error = nullptr;
     const int rc = sqlite3_exec(db_, begin, nullptr, nullptr, &error);
     if (rc == SQLITE_OK) break;
     const std::string message = error ? error : sqlite3_errmsg(db_);
     sqlite3_free(error);
-    const auto waited = std::chrono::steady_clock::now() - start;
     if ((rc & 0xff) != SQLITE_BUSY) call_.fail("SQL: " + sql_message(message));
-    if (waited >= wait) {
+    if (wait_ms < 0) wait_ms = std::max<long long>(query_int(call_, db_, "PRAGMA busy_timeout"), kMinWriteLockWaitMs);
+    const auto waited = std::chrono::steady_clock::now() - start;
+    if (waited >= std::chrono::milliseconds(wait_ms)) {
       const double seconds = std::round(std::chrono::duration<double>(waited).count() * 10) / 10;
       call_.fail("SQL: " + message + ": another connection held its write transaction for " + fmt_num(seconds) +
                  " s, longer than this waits (the larger of " + std::to_string(kMinWriteLockWaitMs / 1000) +
