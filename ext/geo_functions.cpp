@@ -40,12 +40,12 @@ void geo_load_wheel_set(Call& call) {
   sqlite3* db = db_of(call);
   std::vector<geo::NamedWheelProfile> set;
   call.check(geo::make_wheel_set(kWheelSpacing, set));
-  Transaction txn(call, db, "SAVEPOINT geo_load_wheel_set");
+  Savepoint savepoint(call, db, "geo_load_wheel_set");
   for (const auto& w : set) {
     const char* kind = w.kind == geo::WheelKind::kNominal ? "nominal" : w.kind == geo::WheelKind::kWorn ? "worn" : "hollow";
     call.check(store_wheel_profile(db, w.id, kind, w.profile, "railcm wheel set (docs/geometry.md)"));
   }
-  txn.commit();
+  savepoint.release();
   call.result_int(static_cast<long long>(set.size()));
 }
 
@@ -90,9 +90,9 @@ void geo_import_wheel_csv(Call& call) {
   }
   const Status valid = profile.validate(("'" + path + "'").c_str());
   if (!valid.ok()) call.fail_arg(1, "path", valid.message());
-  Transaction txn(call, db, "SAVEPOINT geo_import_wheel_csv");
+  Savepoint savepoint(call, db, "geo_import_wheel_csv");
   call.check(store_wheel_profile(db, wheel_id, "measured", profile, path));
-  txn.commit();
+  savepoint.release();
   call.result_int(static_cast<long long>(profile.y.size()));
 }
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <thread>
+#include <utility>
 
 #include "core/format.hpp"
 
@@ -49,16 +50,15 @@ void Statement::reset() {
 
 void Statement::fail() const { call_.fail("SQL: " + sql_message(sqlite3_errmsg(db_))); }
 
-Transaction::Transaction(const Call& call, sqlite3* db, const char* begin) : call_(call), db_(db) {
+Transaction::Transaction(const Call& call, sqlite3* db) : call_(call), db_(db) {
   // SQLite has already waited the connection's busy timeout inside each attempt; the loop makes
   // the wait at least kMinWriteLockWaitMs, in steps of up to 50 ms. An interrupt ends it (the
-  // attempt then fails with SQLITE_INTERRUPT, not SQLITE_BUSY). Only a begin that takes the
-  // write lock (BEGIN IMMEDIATE) can meet SQLITE_BUSY here.
+  // attempt then fails with SQLITE_INTERRUPT, not SQLITE_BUSY).
   const auto start = std::chrono::steady_clock::now();
   long long wait_ms = -1;  // read on the first refusal
   for (int step_ms = 1;; step_ms = std::min(2 * step_ms, 50)) {
     char* error = nullptr;
-    const int rc = sqlite3_exec(db_, begin, nullptr, nullptr, &error);
+    const int rc = sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, &error);
     if (rc == SQLITE_OK) break;
     const std::string message = error ? error : sqlite3_errmsg(db_);
     sqlite3_free(error);
@@ -82,6 +82,22 @@ Transaction::~Transaction() {
 
 void Transaction::commit() {
   exec_or_fail(call_, db_, "COMMIT");
+  open_ = false;
+}
+
+Savepoint::Savepoint(const Call& call, sqlite3* db, std::string name) : call_(call), db_(db), name_(std::move(name)) {
+  exec_or_fail(call_, db_, ("SAVEPOINT " + name_).c_str());
+  open_ = true;
+}
+
+Savepoint::~Savepoint() {
+  if (!open_) return;
+  sqlite3_exec(db_, ("ROLLBACK TO " + name_).c_str(), nullptr, nullptr, nullptr);
+  sqlite3_exec(db_, ("RELEASE " + name_).c_str(), nullptr, nullptr, nullptr);
+}
+
+void Savepoint::release() {
+  exec_or_fail(call_, db_, ("RELEASE " + name_).c_str());
   open_ = false;
 }
 

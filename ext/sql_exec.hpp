@@ -41,12 +41,13 @@ class Statement {
 // timeout (PRAGMA busy_timeout) when that is longer.
 inline constexpr int kMinWriteLockWaitMs = 10000;
 
+// BEGIN IMMEDIATE ... COMMIT, for procedures that refuse to run inside a caller's transaction:
+// takes the write lock at once, waiting for it as said above (an error after that wait says how
+// long it waited); rolls back unless committed.
 class Transaction {
  public:
-  // begin "BEGIN IMMEDIATE" takes the write lock at once, waiting for it as said above; an error
-  // after that wait says how long it waited.
-  Transaction(const Call& call, sqlite3* db, const char* begin = "BEGIN IMMEDIATE");
-  ~Transaction();  // rolls back if not committed
+  Transaction(const Call& call, sqlite3* db);
+  ~Transaction();
   void commit();
   Transaction(const Transaction&) = delete;
   Transaction& operator=(const Transaction&) = delete;
@@ -54,6 +55,24 @@ class Transaction {
  private:
   const Call& call_;
   sqlite3* db_;
+  bool open_ = false;
+};
+
+// SAVEPOINT name ... RELEASE name, for functions that may run inside a caller's transaction:
+// released, its writes join the caller's transaction (or commit, if there is none); otherwise
+// they are rolled back to the savepoint, and the caller's own writes stay as they were.
+class Savepoint {
+ public:
+  Savepoint(const Call& call, sqlite3* db, std::string name);
+  ~Savepoint();
+  void release();
+  Savepoint(const Savepoint&) = delete;
+  Savepoint& operator=(const Savepoint&) = delete;
+
+ private:
+  const Call& call_;
+  sqlite3* db_;
+  std::string name_;
   bool open_ = false;
 };
 

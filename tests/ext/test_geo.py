@@ -97,6 +97,38 @@ class Geo(unittest.TestCase):
             self.assertEqual(self.one("SELECT count(*) FROM wheel_profiles WHERE wheel_id = 'BAD'"), 0)
             self.assertEqual(self.one("SELECT count(*) FROM wheel_profile_points WHERE wheel_id = 'BAD'"), 0)
 
+    def test_imports_join_the_callers_transaction(self):
+        # Inside a caller's transaction the imports' writes are the caller's to commit or roll
+        # back, with the caller's own writes; they used to COMMIT the caller's transaction.
+        path = os.path.join(self.tmp, "tx-wheel.csv")
+        ys = np.linspace(-0.07, 0.065, 136)
+        with open(path, "w") as f:
+            f.write("".join("%.9f,%.9f\n" % (y, s1002_mm(1000 * y) / 1000) for y in ys))
+        conn = connect()
+        conn.isolation_level = None
+        conn.execute("SELECT railcm_migrate()").fetchall()
+        count = lambda sql: conn.execute(sql).fetchone()[0]
+        for end in ("ROLLBACK", "COMMIT"):
+            conn.execute("BEGIN")
+            conn.execute("INSERT INTO crossings (crossing_id) VALUES ('TX')")
+            self.assertEqual(count("SELECT geo_load_wheel_set()"), 19)
+            self.assertEqual(count("SELECT geo_import_wheel_csv('TX WHEEL', '%s')" % path), 136)
+            self.assertTrue(conn.in_transaction, "an import ended the caller's transaction")
+            conn.execute(end)
+            kept = 1 if end == "COMMIT" else 0
+            self.assertEqual(count("SELECT count(*) FROM crossings WHERE crossing_id = 'TX'"), kept)
+            self.assertEqual(count("SELECT count(*) FROM wheel_profiles"), 20 * kept)
+            self.assertEqual(count("SELECT count(*) FROM wheel_profile_points WHERE wheel_id = 'TX WHEEL'"), 136 * kept)
+        # A failed import inside the caller's transaction leaves the caller's writes as they were.
+        conn.execute("BEGIN")
+        conn.execute("INSERT INTO crossings (crossing_id) VALUES ('TX2')")
+        with self.assertRaises(sqlite3.OperationalError):
+            conn.execute("SELECT geo_import_wheel_csv('TX BAD', '%s')" % os.path.join(self.tmp, "missing.csv")).fetchall()
+        self.assertTrue(conn.in_transaction)
+        self.assertEqual(count("SELECT count(*) FROM crossings WHERE crossing_id = 'TX2'"), 1)
+        conn.execute("ROLLBACK")
+        conn.close()
+
     def test_kinematics_against_its_own_trajectory(self):
         rows = self.conn.execute("SELECT x, z, rail FROM geo_trajectory('DESIGN', 'S1002')").fetchall()
         x = np.array([r[0] for r in rows])
