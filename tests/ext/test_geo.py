@@ -126,6 +126,17 @@ class Geo(unittest.TestCase):
             conn.execute("SELECT geo_import_wheel_csv('TX BAD', '%s')" % os.path.join(self.tmp, "missing.csv")).fetchall()
         self.assertTrue(conn.in_transaction)
         self.assertEqual(count("SELECT count(*) FROM crossings WHERE crossing_id = 'TX2'"), 1)
+        # ... also when it fails inside its savepoint, after some of its rows were written.
+        conn.execute("CREATE TEMP TRIGGER boom BEFORE INSERT ON wheel_profile_points WHEN NEW.wheel_id = 'BOOM' "
+                     "AND (SELECT count(*) FROM wheel_profile_points WHERE wheel_id = 'BOOM') >= 100 "
+                     "BEGIN SELECT RAISE(ABORT, 'boom'); END")
+        with self.assertRaises(sqlite3.OperationalError) as e:
+            conn.execute("SELECT geo_import_wheel_csv('BOOM', '%s')" % path).fetchall()
+        self.assertIn("boom", str(e.exception))
+        self.assertTrue(conn.in_transaction)
+        self.assertEqual(count("SELECT count(*) FROM wheel_profile_points WHERE wheel_id = 'BOOM'"), 0)
+        self.assertEqual(count("SELECT count(*) FROM wheel_profiles WHERE wheel_id = 'BOOM'"), 0)
+        self.assertEqual(count("SELECT count(*) FROM crossings WHERE crossing_id = 'TX2'"), 1)
         conn.execute("ROLLBACK")
         conn.close()
 
