@@ -100,6 +100,7 @@ void geo_import_wheel_csv(Call& call) {
 // 0.1 mm laterally: the reference a scan is compared against.
 void geo_store_nominal_crossing(Call& call) {
   sqlite3* db = db_of(call);
+  refuse_inside_writing_statement(call, db);  // before the work: its savepoint could not open
   const std::string crossing_id(call.text(0, "crossing_id"));
   const long long scan_date = call.has(1) ? call.integer(1, "scan_date") : 0;
   geo::CrossingProfiles profiles;
@@ -113,6 +114,7 @@ void geo_store_nominal_crossing(Call& call) {
 
 void geo_import_scan(Call& call) {
   sqlite3* db = db_of(call);
+  refuse_inside_writing_statement(call, db);  // before the work: its savepoint could not open
   const std::string crossing_id(call.text(0, "crossing_id"));
   if (crossing_id.empty()) call.fail_arg(0, "crossing_id", "is empty");
   const long long scan_date = call.integer(1, "scan_date");

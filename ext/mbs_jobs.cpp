@@ -37,15 +37,6 @@ unsigned worker_threads(long long requested, size_t n) {
   return static_cast<unsigned>(std::max<long long>(t, 1));
 }
 
-void require_autocommit(const Call& call, sqlite3* db) {
-  if (!sqlite3_get_autocommit(db)) call.fail("refuses to run inside an open transaction: COMMIT or ROLLBACK first");
-  for (sqlite3_stmt* s = sqlite3_next_stmt(db, nullptr); s; s = sqlite3_next_stmt(db, s)) {
-    if (sqlite3_stmt_busy(s) && !sqlite3_stmt_readonly(s)) {
-      call.fail(std::string("refuses to run inside a statement that writes: call it as SELECT ") + call.function() +
-                "(...)");
-    }
-  }
-}
 
 
 }  // namespace railcm::ext

@@ -49,7 +49,5 @@ unsigned worker_threads(long long requested, size_t n);
 
 double unix_now();
 
-// Refuses inside an open transaction or a writing statement (the procedures commit per piece).
-void require_autocommit(const Call& call, sqlite3* db);
 
 }  // namespace railcm::ext

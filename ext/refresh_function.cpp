@@ -437,12 +437,7 @@ void cm_refresh(Call& call) {
   sqlite3* db = sqlite3_context_db_handle(call.context());
   const long long batch = call.has(0) ? call.integer(0, "batch_size") : kDefaultBatch;
   if (batch < 1 || batch > 100000) call.fail_arg(0, "batch_size", "must be between 1 and 100000, found " + std::to_string(batch));
-  if (!sqlite3_get_autocommit(db)) call.fail("refuses to run inside an open transaction: COMMIT or ROLLBACK first");
-  for (sqlite3_stmt* s = sqlite3_next_stmt(db, nullptr); s; s = sqlite3_next_stmt(db, s)) {
-    if (sqlite3_stmt_busy(s) && !sqlite3_stmt_readonly(s)) {
-      call.fail("refuses to run inside a statement that writes: call it as SELECT cm_refresh()");
-    }
-  }
+  require_autocommit(call, db);
   const auto start = std::chrono::steady_clock::now();
   std::vector<long long> todo;
   {

@@ -16,6 +16,20 @@ std::string sql_message(const std::string& message) {
                    "SELECT railcm_migrate(), on it first)";
 }
 
+void refuse_inside_writing_statement(const Call& call, sqlite3* db) {
+  for (sqlite3_stmt* s = sqlite3_next_stmt(db, nullptr); s; s = sqlite3_next_stmt(db, s)) {
+    if (sqlite3_stmt_busy(s) && !sqlite3_stmt_readonly(s)) {
+      call.fail(std::string("refuses to run inside a statement that writes: call it as SELECT ") + call.function() +
+                "(...)");
+    }
+  }
+}
+
+void require_autocommit(const Call& call, sqlite3* db) {
+  if (!sqlite3_get_autocommit(db)) call.fail("refuses to run inside an open transaction: COMMIT or ROLLBACK first");
+  refuse_inside_writing_statement(call, db);
+}
+
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what) {
   char* error = nullptr;
   if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
@@ -86,6 +100,7 @@ void Transaction::commit() {
 }
 
 Savepoint::Savepoint(const Call& call, sqlite3* db, std::string name) : call_(call), db_(db), name_(std::move(name)) {
+  refuse_inside_writing_statement(call_, db_);
   exec_or_fail(call_, db_, ("SAVEPOINT " + name_).c_str());
   open_ = true;
 }

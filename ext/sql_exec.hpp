@@ -12,6 +12,13 @@ namespace railcm::ext {
 // (a database the schema was never read into, or an older version's without a newer table).
 std::string sql_message(const std::string& message);
 
+// Fails unless the connection is in autocommit mode and runs no statement that writes: for
+// procedures that commit their own transactions (cm_refresh, railcm_migrate, mbs_*).
+void require_autocommit(const Call& call, sqlite3* db);
+// Fails while a statement that writes runs on the connection (the function called from an
+// INSERT ... SELECT), where a savepoint cannot be opened.
+void refuse_inside_writing_statement(const Call& call, sqlite3* db);
+
 // Runs every statement of sql; on failure: "<fn>: <what>: <sqlite message>".
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what = nullptr);
 // The first column of the first row as an integer (0 when there is no row).

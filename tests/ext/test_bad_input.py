@@ -648,6 +648,44 @@ class NoSchema(SqlTestCase):
         conn.close()
 
 
+class InsideAWritingStatement(unittest.TestCase):
+    """Functions that write, called from a statement that writes (INSERT ... SELECT f()): a clear
+    refusal and nothing written, not SQLite's "cannot open savepoint - SQL statements in
+    progress" (or, for the procedures, a commit from inside the caller's statement)."""
+
+    def test_each_refuses_and_writes_nothing(self):
+        import tempfile
+        with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
+            f.write("".join("%.6f,%.6f\n" % (y, 0.0) for y in np.linspace(-0.07, 0.065, 50)))
+            wheel_csv = f.name
+        conn = connect()
+        conn.isolation_level = None
+        conn.execute("SELECT railcm_migrate()").fetchall()
+        conn.execute("CREATE TABLE sink (x)")
+        calls = [
+            ("geo_load_wheel_set", "geo_load_wheel_set()"),
+            ("geo_import_wheel_csv", "geo_import_wheel_csv('W', '%s')" % wheel_csv),
+            ("geo_import_scan", "geo_import_scan('X', 0, '/nonexistent.ply')"),
+            ("geo_store_nominal_crossing", "geo_store_nominal_crossing('N')"),
+            ("cm_refresh", "cm_refresh()"),
+            ("railcm_migrate", "railcm_migrate()"),
+            ("mbs_reference", "mbs_reference('X')"),
+            ("mbs_calibrate", "mbs_calibrate('X')"),
+            ("mbs_process_requests", "mbs_process_requests()"),
+        ]
+        for name, call in calls:
+            with self.subTest(name):
+                with self.assertRaises(sqlite3.OperationalError) as e:
+                    conn.execute("INSERT INTO sink SELECT " + call).fetchall()
+                self.assertIn(name + ": refuses to run inside a statement that writes: call it as SELECT " + name,
+                              str(e.exception))
+                self.assertFalse(conn.in_transaction)
+        for table in ("sink", "wheel_profiles", "wheel_profile_points", "crossing_scans", "crossing_profiles"):
+            self.assertEqual(conn.execute("SELECT count(*) FROM " + table).fetchone()[0], 0, table)
+        conn.close()
+        os.unlink(wheel_csv)
+
+
 class Fuzz(unittest.TestCase):
 
     def test_garbage_never_crashes(self):
