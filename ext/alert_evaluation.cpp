@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/version.hpp"
 #include "ext/sql_exec.hpp"
 
 namespace railcm::ext {
@@ -242,7 +243,23 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   span.step();
   if (rules.empty() || sqlite3_column_type(span.get(), 0) == SQLITE_NULL) return counts;
   const double t_min = sqlite3_column_double(span.get(), 0), t_max = sqlite3_column_double(span.get(), 1);
-  const double last_complete = std::floor(t_max / kDay) * kDay;
+  double last_complete = std::floor(t_max / kDay) * kDay;
+  // A day is evaluated only once every passage up to its end has its metrics: one ingested while
+  // the refresh ran (after it listed what to compute) holds back its own day and every later one,
+  // until a refresh has computed it. Evaluated without it, the day would be done for good.
+  Statement pending(call, db,
+                    "SELECT min(p.t_start) FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
+                    "WHERE m.passage_id IS NULL OR m.method_version < ?1");
+  sqlite3_bind_int(pending.get(), 1, kMethodVersion);
+  pending.step();
+  const bool held_back = sqlite3_column_type(pending.get(), 0) != SQLITE_NULL;
+  if (held_back) {
+    // The last day end before the first such passage (a window ending at t holds t_start <= t).
+    const double first = sqlite3_column_double(pending.get(), 0);
+    double end = std::floor(first / kDay) * kDay;
+    if (end >= first) end -= kDay;
+    last_complete = std::min(last_complete, end);
+  }
   double from = std::floor(t_min / kDay) * kDay;
   {
     Statement state(call, db, "SELECT max(evaluated_until) FROM alert_state");
@@ -250,7 +267,7 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   }
   std::vector<double> instants;
   for (double t = from + kDay; t <= last_complete; t += kDay) instants.push_back(t);
-  if (t_max > last_complete) instants.push_back(t_max);  // the day in progress, not stored as done
+  if (!held_back && t_max > last_complete) instants.push_back(t_max);  // the day in progress, not stored as done
 
   double longest_window_days = 0;
   for (const Rule& rule : rules) longest_window_days = std::max(longest_window_days, rule.window);

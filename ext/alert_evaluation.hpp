@@ -1,6 +1,8 @@
 // Evaluating alert_rules into alert episodes (sql/migrations/003_alerts.sql), day by day of
 // data time: for every UTC day since the last evaluation, as of its end, and for the current
-// partial day as of its latest passage. Called by cm_refresh() inside its own transaction.
+// partial day as of its latest passage; but no day at or after a passage that has no current
+// metrics yet (one ingested during the refresh), which the next refresh evaluates. Called by
+// cm_refresh() inside its own transaction.
 #pragma once
 
 #include "ext/sql_function.hpp"

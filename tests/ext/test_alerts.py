@@ -62,6 +62,8 @@ class AlertsTest(unittest.TestCase):
         conn.close()
         cls.summary = subprocess.run(["sqlite3", "-bail", cls.db, ".load " + EXT[:-3], "SELECT cm_refresh()"],
                                      check=True, capture_output=True, text=True).stdout
+        cls.pristine = os.path.join(cls.tmp, "pristine.db")  # before the tests below change it
+        shutil.copy(cls.db, cls.pristine)
 
     @classmethod
     def tearDownClass(cls):
@@ -90,6 +92,45 @@ class AlertsTest(unittest.TestCase):
         self.assertLess(opened, T0 + 55 * DAY, "raised before the repair")
         self.assertIsNotNone(closed, "closed after the repair")
         self.assertGreater(closed, T0 + 55 * DAY)
+
+    def test_passages_ingested_during_the_refresh_hold_back_their_days(self):
+        # Days 50-89 arrive while a refresh runs: it must not evaluate them without their
+        # metrics (and then never again); the refresh after gives one run's alerts.
+        db = os.path.join(self.tmp, "ingest-during-refresh.db")
+        shutil.copy(self.pristine, db)
+        episodes = ("SELECT rule_id, crossing_id, opened_at, closed_at, value, passages, window_start, window_end "
+                    "FROM alerts ORDER BY rule_id, crossing_id, opened_at")
+        conn = sqlite3.connect(db, isolation_level=None)
+        expected = conn.execute(episodes).fetchall()
+        self.assertGreaterEqual(len(expected), 2)
+        self.assertTrue(any(closed and closed > T0 + 50 * DAY for _, _, _, closed, *_ in expected), expected)
+        conn.execute("DELETE FROM alerts")
+        conn.execute("DELETE FROM alert_state")
+        cut = T0 + 50 * DAY
+        conn.execute("CREATE TEMP TABLE held_passages AS SELECT * FROM passages WHERE t_start >= ?", (cut,))
+        conn.execute("CREATE TEMP TABLE held_metrics AS SELECT * FROM passage_metrics WHERE passage_id IN "
+                     "(SELECT passage_id FROM held_passages)")
+        conn.execute("DELETE FROM passage_metrics WHERE passage_id IN (SELECT passage_id FROM held_passages)")
+        conn.execute("DELETE FROM passages WHERE passage_id IN (SELECT passage_id FROM held_passages)")
+        # The ingest's transaction is open when the refresh starts and lists what to compute (here
+        # nothing), and commits while the refresh waits to write its evaluation.
+        conn.execute("BEGIN IMMEDIATE")
+        conn.execute("INSERT INTO passages SELECT * FROM held_passages")
+        refresh = subprocess.Popen(["sqlite3", "-bail", db, ".load " + EXT[:-3], "SELECT cm_refresh()"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        import time
+        time.sleep(3.0)
+        conn.execute("COMMIT")
+        out, err = refresh.communicate(timeout=300)
+        self.assertEqual(refresh.returncode, 0, err)
+        self.assertIn('"done":0', out)
+        # Their metrics, as the next refresh computes them (written here: their recordings are
+        # empty in this database), then that refresh's evaluation.
+        conn.execute("INSERT INTO passage_metrics SELECT * FROM held_metrics")
+        subprocess.run(["sqlite3", "-bail", db, ".load " + EXT[:-3], "SELECT cm_refresh()"], check=True,
+                       capture_output=True, timeout=300)
+        self.assertEqual(conn.execute(episodes).fetchall(), expected)
+        conn.close()
 
     def test_healthy_crossing_stays_quiet(self):
         self.assertEqual(self.alerts("HEALTHY"), [])
