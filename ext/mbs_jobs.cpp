@@ -37,6 +37,4 @@ unsigned worker_threads(long long requested, size_t n) {
   return static_cast<unsigned>(std::max<long long>(t, 1));
 }
 
-
-
 }  // namespace railcm::ext

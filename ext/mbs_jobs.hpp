@@ -49,5 +49,4 @@ unsigned worker_threads(long long requested, size_t n);
 
 double unix_now();
 
-
 }  // namespace railcm::ext
