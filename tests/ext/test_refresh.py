@@ -132,6 +132,33 @@ class RefreshTest(unittest.TestCase):
         shell(db, "SELECT cm_refresh(2)")
         self.assertEqual(self.metrics(db), self.metrics(self.reference))
 
+    def test_changed_passages_leave_no_stale_metrics_or_rollups(self):
+        # A passage deleted, one moved to another day and one given another recording, then a
+        # refresh: the same metrics and rollups as a refresh from scratch of the changed database
+        # (the triggers of migration 8 remove what the changes made stale).
+        db = os.path.join(self.tmp, "changed.db")
+        shutil.copy(self.reference, db)
+        conn = sqlite3.connect(db, isolation_level=None)
+        first, moved, rerecorded = [r[0] for r in conn.execute("SELECT passage_id FROM passages ORDER BY passage_id LIMIT 3")]
+        (other,) = conn.execute("SELECT accel FROM passages ORDER BY passage_id DESC LIMIT 1").fetchone()
+        before = self.metrics(db)
+        conn.execute("DELETE FROM passages WHERE passage_id = ?", (first,))
+        conn.execute("UPDATE passages SET t_start = t_start + 3 * 86400 + 17 WHERE passage_id = ?", (moved,))
+        conn.execute("UPDATE passages SET accel = ? WHERE passage_id = ?", (other, rerecorded))
+        conn.close()
+        shell(db, "SELECT cm_refresh()")
+        scratch = os.path.join(self.tmp, "changed-from-scratch.db")
+        shutil.copy(db, scratch)
+        conn = sqlite3.connect(scratch)
+        conn.execute("DELETE FROM passage_metrics")
+        conn.execute("DELETE FROM crossing_daily")
+        conn.commit()
+        conn.close()
+        shell(scratch, "SELECT cm_refresh()")
+        after = self.metrics(db)
+        self.assertEqual(after, self.metrics(scratch))
+        self.assertNotEqual(after[1], before[1], "the changes moved no rollup")
+
     def locked_by_another_writer(self, name):
         """A copy without metrics and a second connection holding its write transaction."""
         db = self.copy_without_metrics(name)
