@@ -100,7 +100,7 @@ void geo_import_wheel_csv(Call& call) {
 // 0.1 mm laterally: the reference a scan is compared against.
 void geo_store_nominal_crossing(Call& call) {
   sqlite3* db = db_of(call);
-  refuse_inside_writing_statement(call, db);  // before the work: its savepoint could not open
+  refuse_inside_writing_statement(call, db);  // before the work, which its savepoint would refuse
   const std::string crossing_id(call.text(0, "crossing_id"));
   const long long scan_date = call.has(1) ? call.integer(1, "scan_date") : 0;
   geo::CrossingProfiles profiles;
@@ -108,13 +108,15 @@ void geo_store_nominal_crossing(Call& call) {
   ScanFacts facts;
   facts.source = "nominal 1:18.5 design (core/geo CrossingGeometry defaults)";
   facts.coverage = 1.0;
+  Savepoint savepoint(call, db, "geo_store_nominal_crossing");
   call.check(store_crossing_profiles(db, crossing_id, scan_date, profiles, facts));
+  savepoint.release();
   call.result_int(profiles.stations());
 }
 
 void geo_import_scan(Call& call) {
   sqlite3* db = db_of(call);
-  refuse_inside_writing_statement(call, db);  // before the work: its savepoint could not open
+  refuse_inside_writing_statement(call, db);  // before the work, which its savepoint would refuse
   const std::string crossing_id(call.text(0, "crossing_id"));
   if (crossing_id.empty()) call.fail_arg(0, "crossing_id", "is empty");
   const long long scan_date = call.integer(1, "scan_date");
@@ -162,7 +164,9 @@ void geo_import_scan(Call& call) {
   facts.coverage = result.coverage;
   facts.station_coverage = result.station_coverage;
   facts.note = "{\"crossing_ratio\":" + fmt_num(result.crossing_ratio) + "}";
+  Savepoint savepoint(call, db, "geo_import_scan");
   call.check(store_crossing_profiles(db, crossing_id, scan_date, result.profiles, facts));
+  savepoint.release();
   call.result_text("{\"points\":" + std::to_string(result.points) + ",\"outliers\":" + std::to_string(result.outliers) +
                    ",\"stations\":" + std::to_string(result.profiles.stations()) + ",\"x_first\":" +
                    fmt_num(result.profiles.x.front()) + ",\"x_last\":" + fmt_num(result.profiles.x.back()) +

@@ -56,16 +56,6 @@ class Query {
   std::string error_;
 };
 
-Status exec(sqlite3* db, const char* sql, const std::string& what) {
-  char* error = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
-    const std::string message = error ? error : sqlite3_errmsg(db);
-    sqlite3_free(error);
-    return Status::Error(what + ": SQL: " + sql_message(message));
-  }
-  return Status::Ok();
-}
-
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 }  // namespace
@@ -197,59 +187,49 @@ Status store_crossing_profiles(sqlite3* db, const std::string& crossing_id, long
   RAILCM_RETURN_IF_ERROR(p.validate());
   if (!facts.station_coverage.empty() && facts.station_coverage.size() != p.x.size())
     return Status::Error(what + ": " + std::to_string(facts.station_coverage.size()) + " coverages for " + std::to_string(p.x.size()) + " stations");
-  RAILCM_RETURN_IF_ERROR(exec(db, "SAVEPOINT geo_store_scan", what));
-  auto body = [&]() -> Status {
-    Query del(db, "DELETE FROM crossing_scans WHERE crossing_id = ? AND scan_date = ?");
-    RAILCM_RETURN_IF_ERROR(del.status(what));
-    del.text(1, crossing_id);
-    del.integer(2, scan_date);
-    if (del.step() < 0) return del.status(what);
-    Query rows_del(db, "DELETE FROM crossing_profiles WHERE crossing_id = ? AND scan_date = ?");
-    RAILCM_RETURN_IF_ERROR(rows_del.status(what));
-    rows_del.text(1, crossing_id);
-    rows_del.integer(2, scan_date);
-    if (rows_del.step() < 0) return rows_del.status(what);
-    Query head(db,
-               "INSERT INTO crossing_scans (crossing_id, scan_date, source, points, outliers, coverage, x_first, x_step,"
-               " stations, y0, dy, ny, note) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-    RAILCM_RETURN_IF_ERROR(head.status(what));
-    head.text(1, crossing_id);
-    head.integer(2, scan_date);
-    head.text(3, facts.source);
-    head.integer(4, facts.points);
-    head.integer(5, facts.outliers);
-    head.real(6, facts.coverage);
-    head.real(7, p.x.front());
-    head.real(8, p.x[1] - p.x[0]);
-    head.integer(9, static_cast<long long>(p.x.size()));
-    head.real(10, p.y0);
-    head.real(11, p.dy);
-    head.integer(12, p.ny);
-    if (facts.note.empty()) sqlite3_bind_null(head.get(), 13);
-    else head.text(13, facts.note);
-    if (head.step() < 0) return head.status(what);
-    Query row(db, "INSERT INTO crossing_profiles (crossing_id, scan_date, station, x, split_y, coverage, z) VALUES (?, ?, ?, ?, ?, ?, ?)");
-    RAILCM_RETURN_IF_ERROR(row.status(what));
-    for (size_t s = 0; s < p.x.size(); ++s) {
-      row.reset();
-      row.text(1, crossing_id);
-      row.integer(2, scan_date);
-      row.integer(3, static_cast<long long>(s));
-      row.real(4, p.x[s]);
-      row.real(5, p.split_y[s]);
-      row.real(6, facts.station_coverage.empty() ? std::numeric_limits<double>::quiet_NaN() : facts.station_coverage[s]);
-      row.blob(7, p.z.data() + s * size_t(p.ny), size_t(p.ny) * 4);
-      if (row.step() < 0) return row.status(what);
-    }
-    return Status::Ok();
-  };
-  const Status done = body();
-  if (!done.ok()) {
-    exec(db, "ROLLBACK TO geo_store_scan", what);
-    exec(db, "RELEASE geo_store_scan", what);
-    return done;
+  Query del(db, "DELETE FROM crossing_scans WHERE crossing_id = ? AND scan_date = ?");
+  RAILCM_RETURN_IF_ERROR(del.status(what));
+  del.text(1, crossing_id);
+  del.integer(2, scan_date);
+  if (del.step() < 0) return del.status(what);
+  Query rows_del(db, "DELETE FROM crossing_profiles WHERE crossing_id = ? AND scan_date = ?");
+  RAILCM_RETURN_IF_ERROR(rows_del.status(what));
+  rows_del.text(1, crossing_id);
+  rows_del.integer(2, scan_date);
+  if (rows_del.step() < 0) return rows_del.status(what);
+  Query head(db,
+             "INSERT INTO crossing_scans (crossing_id, scan_date, source, points, outliers, coverage, x_first, x_step,"
+             " stations, y0, dy, ny, note) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  RAILCM_RETURN_IF_ERROR(head.status(what));
+  head.text(1, crossing_id);
+  head.integer(2, scan_date);
+  head.text(3, facts.source);
+  head.integer(4, facts.points);
+  head.integer(5, facts.outliers);
+  head.real(6, facts.coverage);
+  head.real(7, p.x.front());
+  head.real(8, p.x[1] - p.x[0]);
+  head.integer(9, static_cast<long long>(p.x.size()));
+  head.real(10, p.y0);
+  head.real(11, p.dy);
+  head.integer(12, p.ny);
+  if (facts.note.empty()) sqlite3_bind_null(head.get(), 13);
+  else head.text(13, facts.note);
+  if (head.step() < 0) return head.status(what);
+  Query row(db, "INSERT INTO crossing_profiles (crossing_id, scan_date, station, x, split_y, coverage, z) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  RAILCM_RETURN_IF_ERROR(row.status(what));
+  for (size_t s = 0; s < p.x.size(); ++s) {
+    row.reset();
+    row.text(1, crossing_id);
+    row.integer(2, scan_date);
+    row.integer(3, static_cast<long long>(s));
+    row.real(4, p.x[s]);
+    row.real(5, p.split_y[s]);
+    row.real(6, facts.station_coverage.empty() ? std::numeric_limits<double>::quiet_NaN() : facts.station_coverage[s]);
+    row.blob(7, p.z.data() + s * size_t(p.ny), size_t(p.ny) * 4);
+    if (row.step() < 0) return row.status(what);
   }
-  return exec(db, "RELEASE geo_store_scan", what);
+  return Status::Ok();
 }
 
 Status crossing_kinematics(sqlite3* db, const std::string& crossing_id, const std::string& wheel_id,

@@ -70,8 +70,8 @@ struct ScanFacts {
   std::string note;                                            // JSON text or empty
 };
 
-// Stores a scan and all its profiles, replacing a scan of the same crossing and date, inside
-// one SAVEPOINT: all of it or nothing (also inside a caller's transaction).
+// Stores a scan and all its profiles, replacing a scan of the same crossing and date. Call it
+// within a Savepoint (ext/sql_exec.hpp), which makes it all or nothing, as store_wheel_profile.
 Status store_crossing_profiles(sqlite3* db, const std::string& crossing_id, long long scan_date,
                                const geo::CrossingProfiles& profiles, const ScanFacts& facts);
 
