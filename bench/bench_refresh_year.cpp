@@ -7,7 +7,8 @@
 // signals.
 //   bench_refresh_year --extension build/railcm.so [--db PATH] [--passages N] [--pool K]
 //                      [--seed S] [--batch B] [--reuse] [--rules FILE] [--compare-chain]
-// --reuse keeps the database and clears its metrics, rollups and alerts before timing.
+// --reuse keeps the database and clears its metrics, rollups and alerts before timing. Either
+// way the WAL is checkpointed and emptied before the timer starts.
 // --rules FILE reads alert rules (e.g. sql/alert_rules.sql) into the database first, so that the
 // refresh's alert evaluation has rules to evaluate (the database is made without any).
 // --compare-chain then runs the chain alone on the same passages, right after the refresh: the
@@ -224,6 +225,10 @@ int main(int argc, char** argv) {
     exec(db, text);
     std::printf("alert rules from %s\n", rules.c_str());
   }
+  // Both ways start the refresh on an empty WAL: otherwise its first commits would also copy the
+  // pages of the making or the clearing into the database (a --reuse run's clearing leaves about
+  // as many pages in the WAL as the refresh then writes), which is not the refresh's work.
+  exec(db, "PRAGMA wal_checkpoint(TRUNCATE)");
   const std::string sql = batch > 0 ? "SELECT cm_refresh(" + std::to_string(batch) + ")" : "SELECT cm_refresh()";
   const std::string load_before = load_average();
   const double cpu_before = cpu_seconds();

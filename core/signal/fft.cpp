@@ -12,6 +12,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/signal/fftw_wisdom.hpp"
 #include "core/signal/scratch.hpp"
 
 namespace railcm {
@@ -41,6 +42,11 @@ struct Plans {
 
 class PlanCache {
  public:
+  // The plans timed once for the lengths railcm uses (scripts/make-fftw-wisdom). FFTW_ESTIMATE
+  // takes a plan from wisdom where it has one; a wisdom FFTW cannot use (another FFTW version)
+  // is refused whole, and every plan is then estimated.
+  PlanCache() : wisdom_loaded_(fftw_import_wisdom_from_string(kFftwWisdom) != 0) {}
+  bool wisdom_loaded() const { return wisdom_loaded_; }
   // Returns the plans for length n, creating them on first use. The pointer stays valid for
   // the life of the cache (plans are never evicted).
   const Plans* get(int n) {
@@ -63,6 +69,7 @@ class PlanCache {
   }
 
  private:
+  bool wisdom_loaded_;
   std::mutex mutex_;
   std::unordered_map<int, std::unique_ptr<Plans>> plans_;
 };
@@ -73,6 +80,8 @@ PlanCache& plan_cache() {
 }
 
 }  // namespace
+
+bool fft_wisdom_loaded() { return plan_cache().wisdom_loaded(); }
 
 int fft_plan_length(int n) {
   if (n <= 8) return std::max(n, 1);

@@ -1,7 +1,10 @@
 // Real FFT through FFTW3, numpy.fft's conventions: rfft unnormalised, irfft divides by n, so
 // irfft(rfft(x), n) == x. Plans are made once per length (FFTW_ESTIMATE, under a mutex) and
-// cached for the life of the process; transforms run on per-thread scratch buffers with FFTW's
-// new-array execute, so any number of threads may transform at once.
+// cached for the life of the process; for the ladder's lengths from 1024 to 65,536 (below) the
+// plan is the one timed once and kept in core/signal/fftw_wisdom.txt (scripts/make-fftw-wisdom),
+// so that every process makes the same plans and no process spends time on timing them.
+// Transforms run on per-thread scratch buffers with FFTW's new-array execute, so any number of
+// threads may transform at once.
 // FFTW's planner is not thread-safe: other code in the process should plan through here too.
 #pragma once
 
@@ -14,6 +17,10 @@
 namespace railcm {
 
 using ComplexVec = Eigen::VectorXcd;
+
+// True when FFTW took the compiled-in wisdom (false with an FFTW other than the one it was made
+// with: the plans are then all estimated).
+bool fft_wisdom_loaded();
 
 // Smallest 2^a 3^b 5^c 7^d >= n (1 for n <= 1); -1 if that exceeds INT_MAX.
 int fft_fast_length(int n);

@@ -1,9 +1,14 @@
 // The FFT wrapper against a direct DFT in long double, the round trip, the fast lengths against
-// a brute-force search, concurrent use from several threads, and errors.
+// a brute-force search, concurrent use from several threads, errors, and the compiled-in wisdom
+// (taken, covering the ladder, its plans exact on known spectra).
 #include <set>
 #include "core/signal/fft.hpp"
 
+#include <fftw3.h>
 #include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <memory>
 
 #include <climits>
 #include <cmath>
@@ -148,6 +153,64 @@ TEST(FftPlanLength, CoarseLadderOfFastLengths) {
     seen.insert(length);
   }
   EXPECT_LT(seen.size(), 120u);
+}
+
+// The ladder's lengths that scripts/make-fftw-wisdom plans.
+std::vector<int> wisdom_lengths() {
+  std::set<int> lengths;
+  for (int n = 1024; n <= 65536; ++n) lengths.insert(fft_plan_length(n));
+  lengths.erase(fft_plan_length(65537));
+  return {lengths.begin(), lengths.end()};
+}
+
+TEST(FftWisdom, IsTakenAndHoldsPatientPlansForEveryLadderLength) {
+  ASSERT_TRUE(fft_wisdom_loaded()) << "FFTW refused core/signal/fftw_wisdom.txt (another FFTW version?)";
+  const std::vector<int> lengths = wisdom_lengths();
+  ASSERT_EQ(lengths.size(), 31u);
+  for (const int n : lengths) {
+    // FFTW_WISDOM_ONLY | FFTW_PATIENT: a plan only if wisdom of at least that rigour has one.
+    auto* real = static_cast<double*>(fftw_malloc(sizeof(double) * n));
+    auto* complex = static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * (n / 2 + 1)));
+    fftw_plan forward = fftw_plan_dft_r2c_1d(n, real, complex, FFTW_PATIENT | FFTW_WISDOM_ONLY);
+    fftw_plan backward = fftw_plan_dft_c2r_1d(n, complex, real, FFTW_PATIENT | FFTW_WISDOM_ONLY);
+    EXPECT_NE(forward, nullptr) << "no forward plan in the wisdom for n = " << n;
+    EXPECT_NE(backward, nullptr) << "no backward plan in the wisdom for n = " << n;
+    if (forward) fftw_destroy_plan(forward);
+    if (backward) fftw_destroy_plan(backward);
+    fftw_free(real);
+    fftw_free(complex);
+  }
+}
+
+TEST(FftWisdom, PlansGiveKnownSpectraAndRoundTrip) {
+  // A sum of tones on bins k with amplitudes A and phases phi has the spectrum n A / 2 e^{i phi}
+  // on those bins and 0 elsewhere (n A cos(phi) on bin 0).
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (const int n : wisdom_lengths()) {
+    std::vector<int> bins{0, 1, 7, n / 3, n / 2 - 1};
+    std::vector<double> amplitude, phase;
+    Vec x = Vec::Zero(n);
+    for (const int k : bins) {
+      amplitude.push_back(0.5 + unit(rng));
+      phase.push_back(k == 0 ? 0.0 : 2 * std::numbers::pi * unit(rng));
+      for (int j = 0; j < n; ++j) {
+        x[j] += amplitude.back() * std::cos(2 * std::numbers::pi * k * static_cast<double>(j) / n + phase.back());
+      }
+    }
+    ComplexVec spectrum;
+    ASSERT_TRUE(rfft(x, spectrum).ok());
+    ComplexVec expected = ComplexVec::Zero(n / 2 + 1);
+    for (size_t t = 0; t < bins.size(); ++t) {
+      const double scale = bins[t] == 0 ? n : n / 2.0;
+      expected[bins[t]] = scale * amplitude[t] * std::polar(1.0, phase[t]);
+    }
+    const double error = (spectrum - expected).cwiseAbs().maxCoeff();
+    EXPECT_LT(error, 1e-10 * n) << "n = " << n;
+    Vec back;
+    ASSERT_TRUE(irfft(spectrum, n, back).ok());
+    EXPECT_LT((back - x).cwiseAbs().maxCoeff(), 1e-13) << "n = " << n;
+  }
 }
 
 }  // namespace
