@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdlib>
 #include <cstdio>
 #include <deque>
 #include <exception>
@@ -282,6 +283,22 @@ struct Batch {
   size_t computed = 0;  // jobs finished
 };
 
+// glibc returns the free top of a heap to the system (and the next passage faults its pages in
+// again) once it exceeds the trim threshold, which starts at 128 KiB and rises, with the mmap
+// threshold, to twice the size of the largest mmapped block freed so far. Which blocks a refresh
+// happens to free first decided between 5,600 and 920,000 page faults on the year's 36,500
+// passages, 20.4 against 25.3 s (docs/benchmarks.md, thirteenth session). Freeing one block of a
+// passage's working set first raises both thresholds the way glibc's own dynamic rule does
+// (mallopt(3): "the threshold is adjusted upward to the size of the freed block"), before the
+// workers start; it changes nothing where they are already higher or fixed by the user.
+void raise_malloc_trim_threshold() {
+  constexpr size_t kWorkingSet = size_t{8} << 20;  // bytes: above a passage's buffers, in one block
+  void* block = std::malloc(kWorkingSet);
+  if (!block) return;
+  static_cast<volatile unsigned char*>(block)[0] = 0;  // a block used, so that the pair is not elided
+  std::free(block);
+}
+
 // Workers computing the read passages of the batches in flight, oldest batch first, one passage
 // at a time: no static split, so that a slow passage, or a core taken by another process, leaves
 // no worker idle while a read passage waits. They live for the whole refresh, so that their
@@ -291,6 +308,7 @@ struct Batch {
 class ComputePool {
  public:
   explicit ComputePool(unsigned workers) {
+    raise_malloc_trim_threshold();
     for (unsigned w = 0; w < workers; ++w) threads_.emplace_back([this] { run(); });
   }
   ~ComputePool() {  // also on an error or an interrupt: the workers finish their passage and stop
