@@ -109,7 +109,8 @@ endforeach()
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/sql/views.sql views_body)
 string(APPEND sql_text "};\ninline constexpr const char* kViewsSql = R\"railcm_sql(${views_body})railcm_sql\";\n}\n")
 file(CONFIGURE OUTPUT ${RAILCM_SQL_HEADER} CONTENT "${sql_text}")
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sql/views.sql)
+# Their contents too (the glob sees only files added or removed).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sql/views.sql ${RAILCM_MIGRATIONS})
 
 # ext/: the loadable SQLite extension railcm.so (entry point sqlite3_railcm_init).
 file(GLOB RAILCM_EXT_SOURCES CONFIGURE_DEPENDS ext/*.cpp)

@@ -68,7 +68,7 @@ CREATE UNIQUE INDEX IF NOT EXISTS calibrations_chosen ON calibrations (crossing_
 CREATE TABLE IF NOT EXISTS calibration_trace (
   calibration_id      INTEGER NOT NULL REFERENCES calibrations (calibration_id) ON DELETE CASCADE,
   step                INTEGER NOT NULL,      -- 1, 2, ... in evaluation order
-  phase               TEXT NOT NULL,         -- 'coarse', 'fine' (grid) or 'optimiser'
+  phase               TEXT NOT NULL,         -- 'coarse', 'fine' (grid), 'screening' or 'optimiser'
   ballast_stiffness   REAL,
   ballast_damping     REAL,
   pad_stiffness       REAL,
