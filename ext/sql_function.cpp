@@ -33,9 +33,8 @@ std::string decode_float32(const void* data, size_t bytes, Vec& out) {
   out.resize(static_cast<Eigen::Index>(n));
   if constexpr (std::endian::native == std::endian::little) {
     // Chunks copied out (the BLOB may be unaligned), checked and widened in one loop the
-    // compiler vectorises (0.2 ns a sample against 0.5 for a check and a widening pass each).
-    // A chunk with a non-finite sample (all exponent bits set) sends the whole BLOB the slow
-    // way below, for its message.
+    // compiler vectorises, rather than in a pass for each. A chunk with a non-finite sample (all
+    // exponent bits set) sends the whole BLOB the slow way below, for its message.
     constexpr size_t kChunk = 1024;
     uint32_t chunk[kChunk];
     double* widened = out.data();
