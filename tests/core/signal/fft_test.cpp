@@ -7,9 +7,6 @@
 #include <fftw3.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-#include <memory>
-
 #include <climits>
 #include <cmath>
 #include <complex>
