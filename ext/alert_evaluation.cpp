@@ -4,9 +4,12 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "core/format.hpp"
+#include "core/monitor/recording_limits.hpp"
 #include "core/version.hpp"
 #include "ext/sql_exec.hpp"
 
@@ -229,6 +232,44 @@ std::vector<Rule> load_rules(const Call& call, sqlite3* db) {
   return rules;
 }
 
+
+// The instants at which the rules are evaluated: the end of every UTC day after `from`, up to
+// last_complete, on which some crossing has a passage, and, for each silence rule and crossing,
+// the first day end at which the silence since one of its passage days exceeds the threshold
+// (the day such an alert would open on if every day were walked); then `in_progress`, the
+// latest passage, for the day in progress. Days without data change no episode but a silence's,
+// so the walk is bounded by the data, whatever the span of times.
+std::vector<double> evaluation_instants(const Call& call, sqlite3* db, const std::vector<Rule>& rules,
+                                        const std::string& in_range, double from, double last_complete,
+                                        std::optional<double> in_progress) {
+  std::set<double> instants;
+  auto add = [&](double t) {
+    if (t > from && t <= last_complete) instants.insert(t);
+  };
+  std::vector<const Rule*> silences;
+  for (const Rule& rule : rules) {
+    if (rule.kind == "silence" && std::isfinite(rule.threshold) && rule.threshold >= 0) silences.push_back(&rule);
+  }
+  Statement days(call, db,
+                 "SELECT crossing_id, CAST(t_start / 86400 AS INTEGER) * 86400 AS day, max(t_start) FROM passages "
+                 "WHERE " + in_range + " AND t_start > ?1 - ?2 GROUP BY crossing_id, day");
+  double longest_silence = 0;
+  for (const Rule* rule : silences) longest_silence = std::max(longest_silence, rule->threshold + kDay);
+  sqlite3_bind_double(days.get(), 1, from);
+  sqlite3_bind_double(days.get(), 2, std::min(longest_silence, kMaxStartTime));
+  while (days.step()) {
+    const double day = sqlite3_column_double(days.get(), 1), last = sqlite3_column_double(days.get(), 2);
+    add(day + kDay);
+    for (const Rule* rule : silences) {
+      const double opens = std::floor((last + rule->threshold) / kDay) * kDay + kDay;  // first day end past it
+      if (opens < kMaxStartTime) add(opens);
+    }
+  }
+  std::vector<double> out(instants.begin(), instants.end());
+  if (in_progress && *in_progress > last_complete) out.push_back(*in_progress);  // not stored as done
+  return out;
+}
+
 }  // namespace
 
 AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
@@ -239,7 +280,10 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
     Statement q(call, db, "SELECT crossing_id FROM crossings ORDER BY crossing_id");
     while (q.step()) crossings.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0)));
   }
-  Statement span(call, db, "SELECT min(t_start), max(t_start) FROM passages");
+  // Only passages within the time limits take part: a row with a time in milliseconds or
+  // 1e308 is its own failure (cm_refresh flags it), never a reason to walk centuries of days.
+  const std::string in_range = "t_start >= " + fmt_num(kMinStartTime) + " AND t_start < " + fmt_num(kMaxStartTime);
+  Statement span(call, db, "SELECT min(t_start), max(t_start) FROM passages WHERE " + in_range);
   span.step();
   if (rules.empty() || sqlite3_column_type(span.get(), 0) == SQLITE_NULL) return counts;
   const double t_min = sqlite3_column_double(span.get(), 0), t_max = sqlite3_column_double(span.get(), 1);
@@ -249,7 +293,7 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   // until a refresh has computed it. Evaluated without it, the day would be done for good.
   Statement pending(call, db,
                     "SELECT min(p.t_start) FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
-                    "WHERE m.passage_id IS NULL OR m.method_version < ?1");
+                    "WHERE (m.passage_id IS NULL OR m.method_version < ?1) AND p." + in_range);
   sqlite3_bind_int(pending.get(), 1, kMethodVersion);
   pending.step();
   const bool held_back = sqlite3_column_type(pending.get(), 0) != SQLITE_NULL;
@@ -263,11 +307,13 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   double from = std::floor(t_min / kDay) * kDay;
   {
     Statement state(call, db, "SELECT max(evaluated_until) FROM alert_state");
-    if (state.step() && sqlite3_column_type(state.get(), 0) != SQLITE_NULL) from = sqlite3_column_double(state.get(), 0);
+    if (state.step() && sqlite3_column_type(state.get(), 0) != SQLITE_NULL) {
+      const double until = sqlite3_column_double(state.get(), 0);
+      if (until >= kMinStartTime && until < kMaxStartTime) from = until;  // else written by hand: start again
+    }
   }
-  std::vector<double> instants;
-  for (double t = from + kDay; t <= last_complete; t += kDay) instants.push_back(t);
-  if (!held_back && t_max > last_complete) instants.push_back(t_max);  // the day in progress, not stored as done
+  const std::vector<double> instants = evaluation_instants(call, db, rules, in_range, from, last_complete,
+                                                           held_back ? std::nullopt : std::optional<double>(t_max));
 
   double longest_window_days = 0;
   for (const Rule& rule : rules) longest_window_days = std::max(longest_window_days, rule.window);

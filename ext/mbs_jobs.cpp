@@ -24,7 +24,6 @@ void report_progress(const Call& call, sqlite3* db, long long request_id, long l
   update.step();
 }
 
-bool interrupted(sqlite3* db) { return sqlite3_exec(db, "SELECT 1", nullptr, nullptr, nullptr) == SQLITE_INTERRUPT; }
 
 double unix_now() {
   return static_cast<double>(std::chrono::duration_cast<std::chrono::microseconds>(

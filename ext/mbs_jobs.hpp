@@ -39,9 +39,6 @@ bool crossing_has_geometry(const Call& call, sqlite3* db, const std::string& cro
 // UPDATE mbs_requests SET done, total, updated_at (no transaction of its own; no-op for id <= 0).
 void report_progress(const Call& call, sqlite3* db, long long request_id, long long done, long long total);
 
-// True when sqlite3_interrupt was called on db while our statement runs.
-bool interrupted(sqlite3* db);
-
 // parallel_for_each: core/calib/parallel_for_each.hpp.
 
 // Threads to use: `requested` (0: all cores), at most 64 and at most n.

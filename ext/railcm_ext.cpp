@@ -6,6 +6,8 @@ SQLITE_EXTENSION_INIT1
 
 #include <string>
 
+#include "core/format.hpp"
+#include "core/monitor/recording_limits.hpp"
 #include "core/version.hpp"
 #include "ext/functions.hpp"
 #include "ext/geo_store.hpp"
@@ -15,9 +17,18 @@ namespace {
 
 void railcm_version(Call& call) { call.result_text(kVersion); }
 
+// The bounds a stored passage keeps (core/monitor/recording_limits.hpp), for the scripts and
+// for users: one source for every check.
+void railcm_limits(Call& call) {
+  call.result_text("{\"max_samples\":" + std::to_string(kMaxRecordingSamples) + ",\"t_start_min\":" +
+                   fmt_num(kMinStartTime) + ",\"t_start_max\":" + fmt_num(kMaxStartTime) + ",\"fs_min\":" +
+                   fmt_num(kMinSampleRate) + ",\"fs_max\":" + fmt_num(kMaxSampleRate) + "}");
+}
+
 const std::vector<ScalarFunction>& core_functions() {
   static const std::vector<ScalarFunction> table = {
       {"railcm_version", guarded<railcm_version>, 0, 0, kPure},
+      {"railcm_limits", guarded<railcm_limits>, 0, 0, kPure},
   };
   return table;
 }

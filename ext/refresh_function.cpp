@@ -25,9 +25,12 @@
 #include <vector>
 
 #include "core/monitor/passage_metrics.hpp"
+#include "core/monitor/recording_limits.hpp"
+#include "core/format.hpp"
 #include "core/version.hpp"
 #include "ext/alert_evaluation.hpp"
 #include "ext/functions.hpp"
+#include "ext/refresh_lock.hpp"
 #include "ext/sql_exec.hpp"
 
 namespace railcm::ext {
@@ -50,10 +53,10 @@ struct Job {
   double t_start = 0;
   Vec accel;  // handed back to the pool's spares once computed
   PassageInput input;
-  std::string decode_error;
+  bool valid_time = false;        // t_start within the limits: the passage has a day
+  std::string decode_error;      // the row is outside the limits, or its recording unreadable
   PassageMetrics metrics;
-  std::string error;             // a parameter the chain refused (bad fs or range in the database)
-  std::exception_ptr exception;  // the chain threw (out of memory): fails the refresh, row not written
+  std::string error;             // the chain refused a parameter, or ran out of memory
 };
 
 void bind_optional(sqlite3_stmt* stmt, int index, const std::optional<double>& value) {
@@ -138,10 +141,6 @@ class DailyRollup {
   std::vector<double> columns_[5];
 };
 
-// True when the user asked to stop (Ctrl-C in the shell calls sqlite3_interrupt): the flag
-// stays set while our statement runs, and makes any statement on the connection fail.
-bool interrupted(sqlite3* db) { return sqlite3_exec(db, "SELECT 1", nullptr, nullptr, nullptr) == SQLITE_INTERRUPT; }
-
 const char* flag_name(int bit) {
   switch (bit) {
     case kFlagTooShort: return "too_short";
@@ -163,32 +162,66 @@ struct Totals {
 class PassageReader {
  public:
   PassageReader(const Call& call, sqlite3* db)
+      // The recording is read only when its length is within the limit (length() of a BLOB
+      // does not load it), so that no row can make the refresh hold more than that.
       : read_(call, db,
-              "SELECT p.crossing_id, p.t_start, p.fs, c.sensor_range_g, p.accel, p.known_speed, p.known_t0, "
-              "p.known_t1 FROM passages AS p JOIN crossings AS c USING (crossing_id) WHERE p.passage_id = ?1") {}
+              "SELECT p.crossing_id, p.t_start, p.fs, c.sensor_range_g, "
+              "CASE WHEN typeof(p.accel) = 'blob' AND length(p.accel) <= ?2 THEN p.accel END, typeof(p.accel), "
+              "length(p.accel), p.known_speed, p.known_t0, p.known_t1 "
+              "FROM passages AS p JOIN crossings AS c USING (crossing_id) WHERE p.passage_id = ?1") {}
 
   void read(long long passage_id, Job& job) {
     job.passage_id = passage_id;
     sqlite3_stmt* r = read_.get();
     read_.reset();
     sqlite3_bind_int64(r, 1, passage_id);
+    sqlite3_bind_int64(r, 2, 4 * kMaxRecordingSamples);
     if (!read_.step()) {
       job.decode_error = "passage has no crossing row";
       return;
     }
     job.crossing_id = reinterpret_cast<const char*>(sqlite3_column_text(r, 0));
-    job.t_start = sqlite3_column_double(r, 1);
-    job.input.fs = sqlite3_column_double(r, 2);
-    job.input.range_g = sqlite3_column_double(r, 3);
-    const std::string error =
-        decode_float32(sqlite3_column_blob(r, 4), static_cast<size_t>(sqlite3_column_bytes(r, 4)), job.accel);
-    if (!error.empty()) job.decode_error = "accel: " + error;
-    if (sqlite3_column_type(r, 5) != SQLITE_NULL) job.input.known_speed = sqlite3_column_double(r, 5);
-    if (sqlite3_column_type(r, 6) != SQLITE_NULL && sqlite3_column_type(r, 7) != SQLITE_NULL) {
-      job.input.known_window = std::make_pair(sqlite3_column_double(r, 6), sqlite3_column_double(r, 7));
+    job.decode_error = check_row(r, job);
+    if (job.decode_error.empty()) {
+      const std::string error =
+          decode_float32(sqlite3_column_blob(r, 4), static_cast<size_t>(sqlite3_column_bytes(r, 4)), job.accel);
+      if (!error.empty()) job.decode_error = "accel: " + error;
+    }
+    if (sqlite3_column_type(r, 7) != SQLITE_NULL) job.input.known_speed = sqlite3_column_double(r, 7);
+    if (sqlite3_column_type(r, 8) != SQLITE_NULL && sqlite3_column_type(r, 9) != SQLITE_NULL) {
+      job.input.known_window = std::make_pair(sqlite3_column_double(r, 8), sqlite3_column_double(r, 9));
     }
     read_.reset();  // no read transaction held open between passages
   }
+
+ private:
+  // The row's time, rate and recording against the limits; empty when all hold.
+  static std::string check_row(sqlite3_stmt* r, Job& job) {
+    const bool numeric_time = sqlite3_column_type(r, 1) == SQLITE_INTEGER || sqlite3_column_type(r, 1) == SQLITE_FLOAT;
+    job.t_start = sqlite3_column_double(r, 1);
+    job.input.fs = sqlite3_column_double(r, 2);
+    job.input.range_g = sqlite3_column_double(r, 3);
+    if (!numeric_time || !(job.t_start >= kMinStartTime && job.t_start < kMaxStartTime)) {
+      return "t_start = " + (numeric_time ? fmt_num(job.t_start) : std::string("a non-number")) +
+             " is outside the Unix seconds from 1990-01-01 (" + fmt_num(kMinStartTime) + ") to 2100-01-01 (" +
+             fmt_num(kMaxStartTime) + "); a time in milliseconds or microseconds since 1970 lies outside";
+    }
+    job.valid_time = true;
+    if (!(job.input.fs >= kMinSampleRate && job.input.fs <= kMaxSampleRate)) {
+      return "fs = " + fmt_num(job.input.fs) + " Hz is outside [" + fmt_num(kMinSampleRate) + ", " +
+             fmt_num(kMaxSampleRate) + "] Hz";
+    }
+    const std::string type = reinterpret_cast<const char*>(sqlite3_column_text(r, 5));
+    if (type != "blob") return "accel is " + type + ", not a BLOB of float32 samples";
+    const long long bytes = sqlite3_column_int64(r, 6);
+    if (bytes / 4 > kMaxRecordingSamples) {
+      return "accel holds " + std::to_string(bytes / 4) + " samples, above the maximum recording length of " +
+             std::to_string(kMaxRecordingSamples);
+    }
+    return {};
+  }
+
+ public:
 
  private:
   Statement read_;
@@ -202,13 +235,10 @@ class BatchWriter {
         write_(call, db,
                "INSERT OR REPLACE INTO passage_metrics (passage_id, method_version, train_type, flags, saturated, "
                "speed, t0, t1, peak_u, peak_v, peak_a, c_u, c_v, c_a, lambda1, lambda2, f_highpass, note, "
-               "used_known, computed_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
-               "?15, ?16, ?17, ?18, ?19, ?20)") {}
+               "used_known, computed_at, error) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, "
+               "?15, ?16, ?17, ?18, ?19, ?20, ?21)") {}
 
   void write(const std::vector<Job>& jobs, Totals& totals) {
-    for (const Job& job : jobs) {
-      if (job.exception) std::rethrow_exception(job.exception);
-    }
     Transaction txn(call_, db_);
     std::map<std::pair<std::string, long long>, bool> days;
     const double now = static_cast<double>(std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -222,7 +252,7 @@ class BatchWriter {
       sqlite3_bind_int64(w, 1, job.passage_id);
       sqlite3_bind_int(w, 2, kMethodVersion);
       sqlite3_bind_text(w, 3, failure.empty() ? m.train_type.c_str() : "unknown", -1, SQLITE_TRANSIENT);
-      sqlite3_bind_int(w, 4, failure.empty() ? m.flags : kFlagNoAxles);
+      sqlite3_bind_int(w, 4, failure.empty() ? m.flags : kFlagFailed);
       sqlite3_bind_int(w, 5, m.saturated ? 1 : 0);
       bind_optional(w, 6, m.speed);
       bind_optional(w, 7, m.window_t0);
@@ -236,14 +266,18 @@ class BatchWriter {
       sqlite3_bind_double(w, 15, job.input.lambda_long);
       sqlite3_bind_double(w, 16, job.input.lambda_short);
       bind_optional(w, 17, m.f_highpass);
-      const std::string note = failure.empty() ? m.note : failure;
-      if (note.empty()) {
+      if (m.note.empty() || !failure.empty()) {
         sqlite3_bind_null(w, 18);
       } else {
-        sqlite3_bind_text(w, 18, note.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(w, 18, m.note.c_str(), -1, SQLITE_TRANSIENT);
       }
       sqlite3_bind_int(w, 19, (m.used_known_speed || m.used_known_window) ? 1 : 0);
       sqlite3_bind_double(w, 20, now);
+      if (failure.empty()) {
+        sqlite3_bind_null(w, 21);
+      } else {
+        sqlite3_bind_text(w, 21, failure.c_str(), -1, SQLITE_TRANSIENT);
+      }
       write_.step();
       ++batch.done;
       batch.saturated += m.saturated;
@@ -252,7 +286,7 @@ class BatchWriter {
       for (int bit = 1; bit <= kFlagNoReconstruction; bit <<= 1) {
         if (failure.empty() && (m.flags & bit)) ++batch.flags[flag_name(bit)];
       }
-      if (!job.crossing_id.empty()) {
+      if (!job.crossing_id.empty() && job.valid_time) {
         days[{job.crossing_id, static_cast<long long>(std::floor(job.t_start / kSecondsPerDay) * kSecondsPerDay)}] = true;
       }
     }
@@ -332,15 +366,20 @@ class ComputePool {
   std::vector<Vec> spare;
 
  private:
+  // Whatever happens inside the chain is this passage's failure, never the refresh's.
   static void compute(Job& job) {
-    if (job.decode_error.empty()) {
-      try {
-        const Status s = compute_passage_metrics(job.accel, job.input, job.metrics);
-        if (!s.ok()) job.error = s.message();
-      } catch (...) {
-        job.exception = std::current_exception();
-      }
+    if (!job.decode_error.empty()) return;
+    try {
+      const Status s = compute_passage_metrics(job.accel, job.input, job.metrics);
+      if (!s.ok()) job.error = s.message();
+    } catch (const std::bad_alloc&) {
+      job.error = "out of memory computing " + std::to_string(job.accel.size()) + " samples";
+    } catch (const std::exception& e) {
+      job.error = std::string("internal error: ") + e.what();
+    } catch (...) {
+      job.error = "internal error";
     }
+    if (!job.error.empty()) job.metrics = PassageMetrics();
   }
 
   void run() {
@@ -382,7 +421,7 @@ template <class Progress>
 void refresh_passages(const Call& call, sqlite3* db, const std::vector<long long>& todo, size_t batch_size,
                       DailyRollup& rollup, Totals& totals, Progress progress) {
   if (todo.empty()) return;
-  if (interrupted(db)) throw SqlError("interrupted");
+  if (interrupted(db)) throw SqlError("interrupted", SQLITE_INTERRUPT);
   PassageReader reader(call, db);
   BatchWriter writer(call, db, rollup);
   const unsigned workers = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(), 8));
@@ -394,7 +433,7 @@ void refresh_passages(const Call& call, sqlite3* db, const std::vector<long long
       std::unique_ptr<Batch> done = std::move(pool.batches.front());
       pool.batches.pop_front();
       lock.unlock();
-      if (interrupted(db)) throw SqlError("interrupted");
+      if (interrupted(db)) throw SqlError("interrupted", SQLITE_INTERRUPT);
       writer.write(done->jobs, totals);
       progress();
       lock.lock();
@@ -456,6 +495,10 @@ void cm_refresh(Call& call) {
   const long long batch = call.has(0) ? call.integer(0, "batch_size") : kDefaultBatch;
   if (batch < 1 || batch > 100000) call.fail_arg(0, "batch_size", "must be between 1 and 100000, found " + std::to_string(batch));
   require_autocommit(call, db);
+  const bool terminal = isatty(STDERR_FILENO);
+  const RefreshLock lock(call, db, [&] {
+    if (terminal) std::fprintf(stderr, "cm_refresh: waiting for another refresh of this database to finish\n");
+  });
   const auto start = std::chrono::steady_clock::now();
   std::vector<long long> todo;
   {
@@ -468,7 +511,6 @@ void cm_refresh(Call& call) {
     while (pending.step()) todo.push_back(sqlite3_column_int64(pending.get(), 0));
     std::sort(todo.begin(), todo.end());
   }
-  const bool terminal = isatty(STDERR_FILENO);
   Totals totals;
   AlertCounts alerts;
   DailyRollup rollup(call, db);
@@ -490,7 +532,7 @@ void cm_refresh(Call& call) {
     if (!interrupted(db)) throw;
     if (terminal) std::fputc('\n', stderr);
     call.fail("interrupted after " + std::to_string(totals.done) + " of " + std::to_string(todo.size()) +
-              " passages; those are committed, and the next call resumes");
+              " passages; those are committed, and the next call resumes", SQLITE_INTERRUPT);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::string json = "{\"done\":" + std::to_string(totals.done) + ",\"measured\":" + std::to_string(totals.measured) +

@@ -30,12 +30,14 @@ void require_autocommit(const Call& call, sqlite3* db) {
   refuse_inside_writing_statement(call, db);
 }
 
+bool interrupted(sqlite3* db) { return sqlite3_exec(db, "SELECT 1", nullptr, nullptr, nullptr) == SQLITE_INTERRUPT; }
+
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what) {
   char* error = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+  if (const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error); rc != SQLITE_OK) {
     const std::string message = error ? error : sqlite3_errmsg(db);
     sqlite3_free(error);
-    call.fail(std::string(what ? what : "SQL") + ": " + sql_message(message));
+    call.fail(std::string(what ? what : "SQL") + ": " + sql_message(message), rc & 0xff);
   }
 }
 
@@ -62,7 +64,9 @@ void Statement::reset() {
   sqlite3_clear_bindings(stmt_);
 }
 
-void Statement::fail() const { call_.fail("SQL: " + sql_message(sqlite3_errmsg(db_))); }
+void Statement::fail() const {
+  call_.fail("SQL: " + sql_message(sqlite3_errmsg(db_)), sqlite3_errcode(db_) & 0xff);
+}
 
 Transaction::Transaction(const Call& call, sqlite3* db) : call_(call), db_(db) {
   // SQLite has already waited the connection's busy timeout inside each attempt; the loop makes
@@ -76,14 +80,14 @@ Transaction::Transaction(const Call& call, sqlite3* db) : call_(call), db_(db) {
     if (rc == SQLITE_OK) break;
     const std::string message = error ? error : sqlite3_errmsg(db_);
     sqlite3_free(error);
-    if ((rc & 0xff) != SQLITE_BUSY) call_.fail("SQL: " + sql_message(message));
+    if ((rc & 0xff) != SQLITE_BUSY) call_.fail("SQL: " + sql_message(message), rc & 0xff);
     if (wait_ms < 0) wait_ms = std::max<long long>(query_int(call_, db_, "PRAGMA busy_timeout"), kMinWriteLockWaitMs);
     const auto waited = std::chrono::steady_clock::now() - start;
     if (waited >= std::chrono::milliseconds(wait_ms)) {
       const double seconds = std::round(std::chrono::duration<double>(waited).count() * 10) / 10;
       call_.fail("SQL: " + message + ": another connection held its write transaction for " + fmt_num(seconds) +
                  " s, longer than this waits (the larger of " + std::to_string(kMinWriteLockWaitMs / 1000) +
-                 " s and PRAGMA busy_timeout); what was committed before stays");
+                 " s and PRAGMA busy_timeout); what was committed before stays", SQLITE_BUSY);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(step_ms));
   }

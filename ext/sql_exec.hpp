@@ -19,6 +19,11 @@ void require_autocommit(const Call& call, sqlite3* db);
 // INSERT ... SELECT), where a savepoint cannot be opened.
 void refuse_inside_writing_statement(const Call& call, sqlite3* db);
 
+// True when the user asked to stop (sqlite3_interrupt: Ctrl-C in the shell, a signal handler
+// of a worker): the flag stays set while our statement runs and makes any statement on the
+// connection fail. Call it on the connection's own thread only.
+bool interrupted(sqlite3* db);
+
 // Runs every statement of sql; on failure: "<fn>: <what>: <sqlite message>".
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what = nullptr);
 // The first column of the first row as an integer (0 when there is no row).

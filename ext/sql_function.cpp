@@ -8,6 +8,7 @@
 
 #include "core/format.hpp"
 #include "core/io/utf8.hpp"
+#include "core/monitor/recording_limits.hpp"
 
 namespace railcm::ext {
 namespace {
@@ -110,12 +111,19 @@ std::string message_text(std::string_view bytes) {
   return out;
 }
 
-void Call::fail(const std::string& message) const {
-  throw SqlError(message_text(std::string(function()) + ": " + message));
+void result_error(sqlite3_context* ctx, const std::string& message, int code) {
+  // A failed std::string for the message itself leaves SQLite's own "out of memory".
+  if (code == SQLITE_NOMEM && message.empty()) return sqlite3_result_error_nomem(ctx);
+  sqlite3_result_error(ctx, message.c_str(), static_cast<int>(message.size()));
+  if (code != SQLITE_ERROR) sqlite3_result_error_code(ctx, code);
 }
 
-void Call::fail_arg(int i, const char* name, const std::string& detail) const {
-  fail("argument " + std::to_string(i + 1) + " (" + name + ") " + detail);
+void Call::fail(const std::string& message, int code) const {
+  throw SqlError(message_text(std::string(function()) + ": " + message), code);
+}
+
+void Call::fail_arg(int i, const char* name, const std::string& detail, int code) const {
+  fail("argument " + std::to_string(i + 1) + " (" + name + ") " + detail, code);
 }
 
 void Call::check(const Status& status) const {
@@ -127,9 +135,13 @@ Vec Call::signal(int i, const char* name) const {
   if (type != SQLITE_BLOB) {
     fail_arg(i, name, std::string("must be a BLOB of float32 samples, found ") + type_name(type));
   }
+  const auto bytes = static_cast<size_t>(sqlite3_value_bytes(argv_[i]));
+  if (bytes / 4 > static_cast<size_t>(kMaxRecordingSamples)) {
+    fail_arg(i, name, "holds " + std::to_string(bytes / 4) + " samples, above the maximum recording length of " +
+                          std::to_string(kMaxRecordingSamples), SQLITE_TOOBIG);
+  }
   Vec out;
-  const std::string error =
-      decode_float32(sqlite3_value_blob(argv_[i]), static_cast<size_t>(sqlite3_value_bytes(argv_[i])), out);
+  const std::string error = decode_float32(sqlite3_value_blob(argv_[i]), bytes, out);
   if (!error.empty()) fail_arg(i, name, error);
   return out;
 }

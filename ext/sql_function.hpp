@@ -23,10 +23,16 @@ SQLITE_EXTENSION_INIT3
 
 namespace railcm::ext {
 
-// Internal to ext/: always caught by guarded<> before control returns to SQLite.
+// Internal to ext/: always caught by guarded<> before control returns to SQLite, which then
+// reports `code` (a primary result code: SQLITE_ERROR, SQLITE_NOMEM, SQLITE_TOOBIG,
+// SQLITE_INTERRUPT, SQLITE_CONSTRAINT, SQLITE_FULL, ...) with the message.
 struct SqlError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  explicit SqlError(const std::string& message, int code = SQLITE_ERROR) : std::runtime_error(message), code(code) {}
+  int code;
 };
+
+// Sets ctx's result to the error: message and code (no exception crosses into SQLite).
+void result_error(sqlite3_context* ctx, const std::string& message, int code);
 
 class Call {
  public:
@@ -45,15 +51,16 @@ class Call {
 
   // Decoders; `name` is the argument's name in docs/functions.md. Indices are 0-based here,
   // messages count from 1 as SQL users do.
-  Vec signal(int i, const char* name) const;              // float32 BLOB, finite samples
+  Vec signal(int i, const char* name) const;              // float32 BLOB, finite samples, at most
+                                                          // kMaxRecordingSamples (else SQLITE_TOOBIG)
   double real(int i, const char* name) const;             // INTEGER or REAL, finite
   double positive(int i, const char* name, const char* unit) const;
   long long integer(int i, const char* name) const;       // INTEGER (or REAL with no fraction)
   std::string_view text(int i, const char* name) const;
   std::string_view blob(int i, const char* name) const;   // raw bytes, any length
 
-  [[noreturn]] void fail(const std::string& message) const;                    // "fn: message"
-  [[noreturn]] void fail_arg(int i, const char* name, const std::string& detail) const;
+  [[noreturn]] void fail(const std::string& message, int code = SQLITE_ERROR) const;  // "fn: message"
+  [[noreturn]] void fail_arg(int i, const char* name, const std::string& detail, int code = SQLITE_ERROR) const;
   void check(const Status& status) const;                  // fails with the core message
 
   void result_signal(const Vec& samples) const;            // float32 BLOB
@@ -91,13 +98,13 @@ void guarded(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
   try {
     body(call);
   } catch (const SqlError& e) {
-    sqlite3_result_error(ctx, e.what(), -1);
+    result_error(ctx, e.what(), e.code);
   } catch (const std::bad_alloc&) {
-    sqlite3_result_error_nomem(ctx);
+    result_error(ctx, std::string(call.function()) + ": out of memory", SQLITE_NOMEM);
   } catch (const std::exception& e) {
-    sqlite3_result_error(ctx, message_text(std::string(call.function()) + ": internal error: " + e.what()).c_str(), -1);
+    result_error(ctx, message_text(std::string(call.function()) + ": internal error: " + e.what()), SQLITE_INTERNAL);
   } catch (...) {
-    sqlite3_result_error(ctx, (std::string(call.function()) + ": internal error").c_str(), -1);
+    result_error(ctx, std::string(call.function()) + ": internal error", SQLITE_INTERNAL);
   }
 }
 

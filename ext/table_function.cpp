@@ -117,10 +117,12 @@ int x_filter(sqlite3_vtab_cursor* base, int, const char*, int argc, sqlite3_valu
   }
   Call call(table->function->name, nullptr, argc, argv, table->db);
   std::string error;
+  int code = SQLITE_ERROR;
   try {
     table->function->produce(call, *result);
   } catch (const SqlError& e) {
     error = e.what();
+    code = e.code;
   } catch (const std::bad_alloc&) {
     return SQLITE_NOMEM;
   } catch (const std::exception& e) {
@@ -131,7 +133,7 @@ int x_filter(sqlite3_vtab_cursor* base, int, const char*, int argc, sqlite3_valu
   if (!error.empty()) {
     sqlite3_free(base->pVtab->zErrMsg);
     base->pVtab->zErrMsg = sqlite3_mprintf("%s", error.c_str());
-    return SQLITE_ERROR;
+    return code;
   }
   cursor->result = std::move(result);
   return SQLITE_OK;

@@ -21,7 +21,8 @@ enum PassageFlag : int {
   kFlagSpeedOutOfRange = 8, // outside [kMinTrainSpeed, kMaxTrainSpeed]
   kFlagNoisy = 16,          // at-rest acceleration RMS above kNoisyRestRms
   kFlagSaturated = 32,      // clipped at the sensor's range
-  kFlagNoReconstruction = 64 // displacement reconstruction failed (no at-rest interval)
+  kFlagNoReconstruction = 64, // displacement reconstruction failed (no at-rest interval)
+  kFlagFailed = 128          // the passage could not be computed at all (the row's error says why)
 };
 
 inline constexpr double kMinPassageSeconds = 1.0;

@@ -31,6 +31,21 @@ Buffer aligned_buffer(size_t bytes) {
   return Buffer(std::aligned_alloc(alignment, rounded == 0 ? alignment : rounded));
 }
 
+// FFTW allocates with an allocator that aborts the process when memory runs out (kernel/alloc.c),
+// while planning and, for some plans, while executing (buffers of about n reals). Before either
+// for a length that could fail, a block of the size FFTW will ask for, with margin, is taken and
+// given back: when it cannot be had, the transform fails with "out of memory" instead.
+constexpr int kProbeFromLength = 1 << 16;  // shorter transforms need less than 1.1 MiB
+bool room_for_fftw(int n) {
+  const size_t bytes = 16 * static_cast<size_t>(n) + (size_t{1} << 20);
+  void* block = std::malloc(bytes);
+  if (!block) return false;
+  static_cast<volatile unsigned char*>(block)[0] = 0;  // used, so that the compiler keeps the pair
+  std::free(block);
+  return true;
+}
+bool room_to_execute(int n) { return n < kProbeFromLength || room_for_fftw(n); }
+
 struct Plans {
   fftw_plan forward = nullptr;   // r2c, out of place
   fftw_plan backward = nullptr;  // c2r, out of place (destroys its input, a scratch copy)
@@ -53,6 +68,7 @@ class PlanCache {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = plans_.find(n);
     if (it != plans_.end()) return it->second.get();
+    if (!room_for_fftw(n)) return nullptr;
     auto plans = std::make_unique<Plans>();
     Buffer real = aligned_buffer(sizeof(double) * n);
     Buffer complex = aligned_buffer(sizeof(fftw_complex) * (n / 2 + 1));
@@ -116,7 +132,7 @@ Status rfft(const double* x, int n, std::complex<double>* spectrum) {
   const int bins = n / 2 + 1;
   ScratchLease in(ScratchSlot::FftReal, sizeof(double) * n);
   ScratchLease out(ScratchSlot::FftComplex, sizeof(fftw_complex) * bins);
-  if (!plans || !in.data() || !out.data()) {
+  if (!plans || !in.data() || !out.data() || !room_to_execute(n)) {
     return Status::Error("rfft: out of memory for n = " + std::to_string(n));
   }
   std::memcpy(in.data(), x, sizeof(double) * n);
@@ -132,7 +148,7 @@ Status irfft(const std::complex<double>* spectrum, int n, double* x) {
   const int bins = n / 2 + 1;
   ScratchLease in(ScratchSlot::FftComplex, sizeof(fftw_complex) * bins);
   ScratchLease out(ScratchSlot::FftReal, sizeof(double) * n);
-  if (!plans || !in.data() || !out.data()) {
+  if (!plans || !in.data() || !out.data() || !room_to_execute(n)) {
     return Status::Error("irfft: out of memory for n = " + std::to_string(n));
   }
   std::memcpy(in.data(), static_cast<const void*>(spectrum), sizeof(fftw_complex) * bins);
@@ -156,7 +172,7 @@ Status rfft_direct(const double* x, int n, std::complex<double>* spectrum) {
   if (n < 1) return Status::Error("rfft: the signal is empty");
   if (!planned_alignment(x) || !planned_alignment(spectrum)) return rfft(x, n, spectrum);
   const Plans* plans = plan_cache().get(n);
-  if (!plans) return Status::Error("rfft: out of memory for n = " + std::to_string(n));
+  if (!plans || !room_to_execute(n)) return Status::Error("rfft: out of memory for n = " + std::to_string(n));
   // An out-of-place r2c transform preserves its input (FFTW's default for r2c).
   fftw_execute_dft_r2c(plans->forward, const_cast<double*>(x), reinterpret_cast<fftw_complex*>(spectrum));
   return Status::Ok();
@@ -170,7 +186,7 @@ Status irfft_unscaled_direct(std::complex<double>* spectrum, int n, double* x) {
     return Status::Ok();
   }
   const Plans* plans = plan_cache().get(n);
-  if (!plans) return Status::Error("irfft: out of memory for n = " + std::to_string(n));
+  if (!plans || !room_to_execute(n)) return Status::Error("irfft: out of memory for n = " + std::to_string(n));
   fftw_execute_dft_c2r(plans->backward, reinterpret_cast<fftw_complex*>(spectrum), x);
   return Status::Ok();
 }

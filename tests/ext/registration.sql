@@ -9,6 +9,7 @@
 CREATE TEMP TABLE expected_function(name TEXT, type TEXT, narg INTEGER, class TEXT DEFAULT 'pure');
 INSERT INTO expected_function(name, type, narg) VALUES
   ('railcm_version', 's', 0),
+  ('railcm_limits', 's', 0),
   ('ts_from_json', 's', 1),
   ('ts_to_json', 's', 1),
   ('ts_from_csv', 's', 1), ('ts_from_csv', 's', 2),

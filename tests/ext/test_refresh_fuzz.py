@@ -1,10 +1,12 @@
 """Garbage in the passages table through cm_refresh() (issue 3; the brief's "no crash, whatever
 the bytes"): recordings of random bytes, float32 garbage, pieces of real passages scaled by up to
-10^±30, TEXT where a BLOB belongs; sampling rates from 1e-300 to 1e30 Hz and TEXT; known speeds
-and windows that are absurd. The refresh runs in the sqlite3 shell (under the sanitizers when
-scripts/test loads the sanitized extension) and must finish, give every passage exactly one
-metrics row (an error as its note, never a missing row), count them in its summary, and find
-nothing to do when run again."""
+10^±30, TEXT where a BLOB belongs; sampling rates from 1e-300 to 1e30 Hz and TEXT; start times in ms,
+µs, 1e308, negative or TEXT; known speeds and windows that are absurd. The database is written
+without the schema's limit triggers (a database railcm opens is untrusted). The refresh runs in
+the sqlite3 shell (under the sanitizers when scripts/test loads the sanitized extension) and
+must finish, give every passage exactly one metrics row (a failed one flagged 128 with its
+error, never a missing row), count them in its summary, and find nothing to do when run
+again."""
 import json
 import os
 import sqlite3
@@ -69,7 +71,18 @@ class RefreshFuzz(unittest.TestCase):
                 return float(rng.uniform(-10, 10))
             return "x" + str(rng.integers(0, 9))
 
+        def start_time(k):
+            valid = 1767225600 + 600 * k
+            r = rng.random()
+            if r < 0.85:
+                return valid
+            # Bad values made unique per passage ((crossing, t_start) is unique).
+            return [valid * 1000, valid * 1000000, 1e308 / (k + 1), -valid, 1e10 + k, k, k + 0.5,
+                    "x%d" % k][int(rng.integers(0, 8))]
+
         conn = sqlite3.connect(db)
+        for (name,) in conn.execute("SELECT name FROM sqlite_schema WHERE name LIKE 'passage_limits%'").fetchall():
+            conn.execute('DROP TRIGGER "%s"' % name)
         n = 400
         for k in range(n):
             fs = number(2000.0)
@@ -77,7 +90,7 @@ class RefreshFuzz(unittest.TestCase):
                 fs = -fs + 1e-3  # the schema's CHECK (fs > 0)
             known = [number(None) if rng.random() < 0.15 else None for _ in range(3)]
             conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel, known_speed, known_t0, known_t1) "
-                         "VALUES ('F', ?, ?, ?, ?, ?, ?)", (1767225600 + 600 * k, fs, accel(), *known))
+                         "VALUES ('F', ?, ?, ?, ?, ?, ?)", (start_time(k), fs, accel(), *known))
         conn.commit()
         conn.close()
 
@@ -88,7 +101,20 @@ class RefreshFuzz(unittest.TestCase):
         rows = conn.execute("SELECT count(*), count(DISTINCT passage_id) FROM passage_metrics").fetchone()
         missing = conn.execute("SELECT count(*) FROM passages WHERE passage_id NOT IN "
                                "(SELECT passage_id FROM passage_metrics)").fetchone()[0]
-        errors = conn.execute("SELECT count(*) FROM passage_metrics WHERE note IS NOT NULL").fetchone()[0]
+        errors = conn.execute("SELECT count(*) FROM passage_metrics WHERE error IS NOT NULL").fetchone()[0]
+        self.assertEqual(conn.execute("SELECT count(*) FROM passage_metrics WHERE (error IS NOT NULL) "
+                                      "<> (flags = 128)").fetchone()[0], 0)
+        bad_times = conn.execute("SELECT count(*) FROM passages AS p JOIN passage_metrics AS m USING (passage_id) "
+                                 "WHERE NOT (typeof(p.t_start) IN ('integer', 'real') AND p.t_start >= 631152000 "
+                                 "AND p.t_start < 4102444800) AND m.error LIKE 't_start = %'").fetchone()[0]
+        all_bad_times = conn.execute("SELECT count(*) FROM passages WHERE NOT (typeof(t_start) IN ('integer', 'real') "
+                                     "AND t_start >= 631152000 AND t_start < 4102444800)").fetchone()[0]
+        self.assertEqual(bad_times, all_bad_times)
+        self.assertGreater(bad_times, 20)
+        # The alert walk covers only the days of valid passages: none of the bad times moved it.
+        until = conn.execute("SELECT evaluated_until FROM alert_state").fetchone()[0]
+        self.assertLessEqual(until, 1767225600 + 600 * n)
+        self.assertEqual(summary["errors"], errors, summary)
         measured = conn.execute("SELECT count(c_v) FROM passage_metrics").fetchone()[0]
         conn.close()
         self.assertEqual(rows, (n, n))
@@ -101,7 +127,8 @@ class RefreshFuzz(unittest.TestCase):
         rc, out, err = refresh(db)
         self.assertEqual(rc, 0, err[-3000:])
         self.assertEqual(json.loads(out)["done"], 0)
-        print("\n  refresh fuzz: %d passages, %d with a note, %d measured" % (n, errors, measured))
+        print("\n  refresh fuzz: %d passages, %d failed (%d of them by their time), %d measured"
+              % (n, errors, bad_times, measured))
 
 
 if __name__ == "__main__":

@@ -170,24 +170,29 @@ class RefreshPipelineTest(unittest.TestCase):
 
     def test_bad_recordings_get_their_row_and_message(self):
         conn = sqlite3.connect(self.pipelined)
-        rows = conn.execute("SELECT length(p.accel), m.train_type, m.flags, m.note, m.c_v FROM passages AS p "
+        rows = conn.execute("SELECT length(p.accel), m.train_type, m.flags, m.error, m.c_v, m.note FROM passages AS p "
                             "JOIN passage_metrics AS m USING (passage_id) WHERE length(p.accel) < 100 "
                             "ORDER BY length(p.accel)").fetchall()
         conn.close()
         self.assertEqual([r[0] for r in rows], [0, 5, 20])
         empty, odd, infinite = rows
-        self.assertEqual(odd[1:3], ("unknown", 2))
+        # A recording that is not whole finite float32 samples: flags 128 ('failed'), the reason
+        # in error, nothing measured, no note (the note is for values missing from a computed one).
+        self.assertEqual(odd[1:3], ("unknown", 128))
         self.assertEqual(odd[3], "accel: invalid float32 BLOB length: must be divisible by 4, found 5")
-        self.assertEqual(infinite[1:3], ("unknown", 2))
+        self.assertEqual(infinite[1:3], ("unknown", 128))
         self.assertTrue(infinite[3].startswith("accel: sample 2 is not finite"), infinite[3])
+        self.assertIsNone(odd[5])
         self.assertEqual(empty[2] & 1, 1, "an empty recording is too short: %r" % (empty,))
+        self.assertIsNone(empty[3])
         self.assertIsNone(empty[4])
         summary = self.runs[None][0]
         self.assertEqual(summary["done"], self.passages)
         self.assertEqual(summary["errors"], 2)
         conn = sqlite3.connect(self.pipelined)
-        flags = [f for (f,) in conn.execute("SELECT flags FROM passage_metrics WHERE note IS NULL "
-                                            "OR note NOT LIKE 'accel: %'")]
+        flags = [f for (f,) in conn.execute("SELECT flags FROM passage_metrics WHERE error IS NULL")]
+        self.assertEqual(conn.execute("SELECT count(*) FROM passage_metrics WHERE error IS NOT NULL "
+                                      "AND flags <> 128").fetchone()[0], 0)
         measured = conn.execute("SELECT count(c_v) FROM passage_metrics").fetchone()[0]
         conn.close()
         counts = {}
