@@ -10,17 +10,26 @@ namespace railcm {
 
 class Status {
  public:
-  static Status Ok() { return Status(); }
-  static Status Error(std::string message) { return Status(std::move(message)); }
+  // What kind of failure, for a caller that reports it in its own terms (ext/ maps them to
+  // SQLITE_ERROR, SQLITE_TOOBIG, SQLITE_NOMEM and SQLITE_INTERRUPT).
+  enum class Kind { kOk, kInvalid, kTooLarge, kOutOfMemory, kInterrupted };
 
-  bool ok() const { return !failed_; }
+  static Status Ok() { return Status(); }
+  static Status Error(std::string message) { return Status(Kind::kInvalid, std::move(message)); }
+  // An input larger than a documented limit (core/recording_limits.hpp).
+  static Status TooLarge(std::string message) { return Status(Kind::kTooLarge, std::move(message)); }
+  static Status OutOfMemory(std::string message) { return Status(Kind::kOutOfMemory, std::move(message)); }
+  static Status Interrupted(std::string message) { return Status(Kind::kInterrupted, std::move(message)); }
+
+  bool ok() const { return kind_ == Kind::kOk; }
   explicit operator bool() const { return ok(); }
+  Kind kind() const { return kind_; }
   const std::string& message() const { return message_; }
 
  private:
   Status() = default;
-  explicit Status(std::string message) : failed_(true), message_(std::move(message)) {}
-  bool failed_ = false;
+  Status(Kind kind, std::string message) : kind_(kind), message_(std::move(message)) {}
+  Kind kind_ = Kind::kOk;
   std::string message_;
 };
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/format.hpp"
-#include "core/monitor/recording_limits.hpp"
+#include "core/recording_limits.hpp"
 #include "core/version.hpp"
 #include "ext/sql_exec.hpp"
 

@@ -16,6 +16,7 @@
 #include "core/geo/scan_pipeline.hpp"
 #include "core/geo/wheel_set.hpp"
 #include "core/io/json_object.hpp"
+#include "core/io/bounded_file.hpp"
 #include "ext/functions.hpp"
 #include "ext/geo_store.hpp"
 #include "ext/sql_exec.hpp"
@@ -49,14 +50,19 @@ void geo_load_wheel_set(Call& call) {
   call.result_int(static_cast<long long>(set.size()));
 }
 
+// A wheel profile is a few hundred points; the file may hold comments beside them.
+constexpr size_t kMaxWheelProfileFileBytes = size_t{16} << 20;
+
 // CSV of (y, z) in m, one point a line; an optional header line, '#' comments.
 void geo_import_wheel_csv(Call& call) {
   sqlite3* db = db_of(call);
   const std::string wheel_id(call.text(0, "wheel_id"));
   if (wheel_id.empty()) call.fail_arg(0, "wheel_id", "is empty");
   const std::string path(call.text(1, "path"));
-  std::ifstream in(path);
-  if (!in) call.fail_arg(1, "path", "'" + path + "' cannot be opened");
+  std::string bytes;
+  const Status read = read_bounded_file(path, kMaxWheelProfileFileBytes, bytes);
+  if (!read.ok()) call.fail_arg(1, "path", read.message(), read.kind() == Status::Kind::kTooLarge ? SQLITE_TOOBIG : SQLITE_ERROR);
+  std::istringstream in(bytes);
   std::vector<std::pair<double, double>> points;
   std::string line;
   int number = 0;

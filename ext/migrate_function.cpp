@@ -13,6 +13,7 @@ namespace {
 void railcm_migrate(Call& call) {
   sqlite3* db = sqlite3_context_db_handle(call.context());
   require_autocommit(call, db);
+  const UntrustedSchema untrusted(db);
   exec_or_fail(call, db, "CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL)");
   long long version = query_int(call, db, "SELECT coalesce(max(version), 0) FROM schema_version");
   for (const SqlMigration& m : kMigrations) {

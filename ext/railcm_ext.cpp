@@ -7,7 +7,7 @@ SQLITE_EXTENSION_INIT1
 #include <string>
 
 #include "core/format.hpp"
-#include "core/monitor/recording_limits.hpp"
+#include "core/recording_limits.hpp"
 #include "core/version.hpp"
 #include "ext/functions.hpp"
 #include "ext/geo_store.hpp"
@@ -17,7 +17,7 @@ namespace {
 
 void railcm_version(Call& call) { call.result_text(kVersion); }
 
-// The bounds a stored passage keeps (core/monitor/recording_limits.hpp), for the scripts and
+// The bounds a stored passage keeps (core/recording_limits.hpp), for the scripts and
 // for users: one source for every check.
 void railcm_limits(Call& call) {
   call.result_text("{\"max_samples\":" + std::to_string(kMaxRecordingSamples) + ",\"t_start_min\":" +

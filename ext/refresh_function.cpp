@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "core/monitor/passage_metrics.hpp"
-#include "core/monitor/recording_limits.hpp"
+#include "core/recording_limits.hpp"
 #include "core/format.hpp"
 #include "core/version.hpp"
 #include "ext/alert_evaluation.hpp"
@@ -477,7 +477,8 @@ AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
   {
     Statement days(call, db,
                    "SELECT DISTINCT p.crossing_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day FROM passages AS p "
-                   "JOIN passage_metrics AS m USING (passage_id) WHERE NOT EXISTS (SELECT 1 FROM crossing_daily AS d "
+                   "JOIN passage_metrics AS m USING (passage_id) WHERE p.t_start >= " + fmt_num(kMinStartTime) +
+                   " AND p.t_start < " + fmt_num(kMaxStartTime) + " AND NOT EXISTS (SELECT 1 FROM crossing_daily AS d "
                    "WHERE d.crossing_id = p.crossing_id AND d.day = CAST(p.t_start / 86400 AS INTEGER) * 86400)");
     while (days.step()) {
       missing.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(days.get(), 0)),
@@ -495,6 +496,7 @@ void cm_refresh(Call& call) {
   const long long batch = call.has(0) ? call.integer(0, "batch_size") : kDefaultBatch;
   if (batch < 1 || batch > 100000) call.fail_arg(0, "batch_size", "must be between 1 and 100000, found " + std::to_string(batch));
   require_autocommit(call, db);
+  const UntrustedSchema untrusted(db);
   const bool terminal = isatty(STDERR_FILENO);
   const RefreshLock lock(call, db, [&] {
     if (terminal) std::fprintf(stderr, "cm_refresh: waiting for another refresh of this database to finish\n");

@@ -32,6 +32,15 @@ void require_autocommit(const Call& call, sqlite3* db) {
 
 bool interrupted(sqlite3* db) { return sqlite3_exec(db, "SELECT 1", nullptr, nullptr, nullptr) == SQLITE_INTERRUPT; }
 
+UntrustedSchema::UntrustedSchema(sqlite3* db) : db_(db) {
+  sqlite3_db_config(db_, SQLITE_DBCONFIG_TRUSTED_SCHEMA, -1, &was_trusted_);
+  if (was_trusted_) sqlite3_db_config(db_, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 0, nullptr);
+}
+
+UntrustedSchema::~UntrustedSchema() {
+  if (was_trusted_) sqlite3_db_config(db_, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 1, nullptr);
+}
+
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what) {
   char* error = nullptr;
   if (const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error); rc != SQLITE_OK) {
@@ -68,7 +77,7 @@ void Statement::fail() const {
   call_.fail("SQL: " + sql_message(sqlite3_errmsg(db_)), sqlite3_errcode(db_) & 0xff);
 }
 
-Transaction::Transaction(const Call& call, sqlite3* db) : call_(call), db_(db) {
+Transaction::Transaction(const Call& call, sqlite3* db) : call_(call), db_(db), untrusted_(db) {
   // SQLite has already waited the connection's busy timeout inside each attempt; the loop makes
   // the wait at least kMinWriteLockWaitMs, in steps of up to 50 ms. An interrupt ends it (the
   // attempt then fails with SQLITE_INTERRUPT, not SQLITE_BUSY).
@@ -103,7 +112,8 @@ void Transaction::commit() {
   open_ = false;
 }
 
-Savepoint::Savepoint(const Call& call, sqlite3* db, std::string name) : call_(call), db_(db), name_(std::move(name)) {
+Savepoint::Savepoint(const Call& call, sqlite3* db, std::string name)
+    : call_(call), db_(db), untrusted_(db), name_(std::move(name)) {
   refuse_inside_writing_statement(call_, db_);
   exec_or_fail(call_, db_, ("SAVEPOINT " + name_).c_str());
   open_ = true;

@@ -24,6 +24,22 @@ void refuse_inside_writing_statement(const Call& call, sqlite3* db);
 // connection fail. Call it on the connection's own thread only.
 bool interrupted(sqlite3* db);
 
+// For a procedure's whole call: the connection's schema is not trusted (PRAGMA trusted_schema
+// off), so that a trigger or view planted in the database, fired by the procedure's own writes
+// and reads, can call only SQLITE_INNOCUOUS functions (never readfile(), writefile(), edit() or
+// a direct-only one). The connection's own setting is restored afterwards.
+class UntrustedSchema {
+ public:
+  explicit UntrustedSchema(sqlite3* db);
+  ~UntrustedSchema();
+  UntrustedSchema(const UntrustedSchema&) = delete;
+  UntrustedSchema& operator=(const UntrustedSchema&) = delete;
+
+ private:
+  sqlite3* db_;
+  int was_trusted_ = 0;
+};
+
 // Runs every statement of sql; on failure: "<fn>: <what>: <sqlite message>".
 void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* what = nullptr);
 // The first column of the first row as an integer (0 when there is no row).
@@ -55,7 +71,7 @@ inline constexpr int kMinWriteLockWaitMs = 10000;
 
 // BEGIN IMMEDIATE ... COMMIT, for procedures that refuse to run inside a caller's transaction:
 // takes the write lock at once, waiting for it as said above (an error after that wait says how
-// long it waited); rolls back unless committed.
+// long it waited); rolls back unless committed. The schema is untrusted while it is open.
 class Transaction {
  public:
   Transaction(const Call& call, sqlite3* db);
@@ -67,12 +83,14 @@ class Transaction {
  private:
   const Call& call_;
   sqlite3* db_;
+  UntrustedSchema untrusted_;
   bool open_ = false;
 };
 
 // SAVEPOINT name ... RELEASE name, for functions that may run inside a caller's transaction:
 // released, its writes join the caller's transaction (or commit, if there is none); otherwise
-// they are rolled back to the savepoint, and the caller's own writes stay as they were.
+// they are rolled back to the savepoint, and the caller's own writes stay as they were. The
+// schema is untrusted while it is open.
 class Savepoint {
  public:
   Savepoint(const Call& call, sqlite3* db, std::string name);
@@ -84,6 +102,7 @@ class Savepoint {
  private:
   const Call& call_;
   sqlite3* db_;
+  UntrustedSchema untrusted_;
   std::string name_;
   bool open_ = false;
 };

@@ -8,7 +8,7 @@
 
 #include "core/format.hpp"
 #include "core/io/utf8.hpp"
-#include "core/monitor/recording_limits.hpp"
+#include "core/recording_limits.hpp"
 
 namespace railcm::ext {
 namespace {
@@ -127,7 +127,14 @@ void Call::fail_arg(int i, const char* name, const std::string& detail, int code
 }
 
 void Call::check(const Status& status) const {
-  if (!status.ok()) fail(status.message());
+  switch (status.kind()) {
+    case Status::Kind::kOk: return;
+    case Status::Kind::kTooLarge: fail(status.message(), SQLITE_TOOBIG);
+    case Status::Kind::kOutOfMemory: fail(status.message(), SQLITE_NOMEM);
+    case Status::Kind::kInterrupted: fail(status.message(), SQLITE_INTERRUPT);
+    case Status::Kind::kInvalid: break;
+  }
+  fail(status.message());
 }
 
 Vec Call::signal(int i, const char* name) const {
@@ -190,6 +197,10 @@ std::string_view Call::blob(int i, const char* name) const {
 }
 
 void Call::result_signal(const Vec& samples) const {
+  if (samples.size() > kMaxRecordingSamples) {
+    fail("result holds " + std::to_string(samples.size()) + " samples, above the maximum recording length of " +
+             std::to_string(kMaxRecordingSamples), SQLITE_TOOBIG);
+  }
   std::vector<unsigned char> bytes;
   const std::string error = encode_float32(samples, bytes);
   if (!error.empty()) fail(error);

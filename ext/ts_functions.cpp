@@ -6,6 +6,7 @@
 #include "core/io/sample_text.hpp"
 #include "core/signal/integrate.hpp"
 #include "core/signal/zero_phase.hpp"
+#include "core/recording_limits.hpp"
 #include "ext/functions.hpp"
 #include "ext/table_function.hpp"
 
@@ -46,6 +47,10 @@ void ts_from_int16(Call& call) {
   const double scale = call.real(1, "scale");
   if (bytes.size() % 2 != 0) {
     call.fail_arg(0, "blob", "invalid int16 BLOB length: must be divisible by 2, found " + std::to_string(bytes.size()));
+  }
+  if (bytes.size() / 2 > static_cast<size_t>(kMaxRecordingSamples)) {
+    call.fail_arg(0, "blob", "holds " + std::to_string(bytes.size() / 2) + " samples, above the maximum recording length of " +
+                                 std::to_string(kMaxRecordingSamples), SQLITE_TOOBIG);
   }
   Vec samples(static_cast<Eigen::Index>(bytes.size() / 2));
   for (Eigen::Index i = 0; i < samples.size(); ++i) {

@@ -1,5 +1,7 @@
 #include "core/geo/point_cloud.hpp"
 
+#include "core/io/bounded_file.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -260,11 +262,8 @@ Status parse_point_cloud(std::string_view bytes, CloudFormat format, double scal
 }
 
 Status read_point_cloud(const std::string& path, CloudFormat format, double scale, PointCloud& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error("'" + path + "' cannot be opened");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string bytes = buffer.str();
+  std::string bytes;
+  RAILCM_RETURN_IF_ERROR(read_bounded_file(path, kMaxScanFileBytes, bytes));
   const Status s = parse_point_cloud(bytes, format, scale, out);
   if (!s.ok()) return Status::Error("'" + path + "': " + s.message());
   return Status::Ok();

@@ -24,6 +24,9 @@ enum class CloudFormat { kAuto, kXyz, kPlyAscii, kPlyBinary };
 Status parse_point_cloud(std::string_view bytes, CloudFormat format, double scale, PointCloud& out);
 
 // Reads and parses a file (errors name the path).
+// The largest scan file read: about 8 million points as text, more than a crossing panel's
+// scan holds; the bound is checked before anything is read (core/io/bounded_file.hpp).
+inline constexpr size_t kMaxScanFileBytes = size_t{256} << 20;
 Status read_point_cloud(const std::string& path, CloudFormat format, double scale, PointCloud& out);
 
 // Writers (for the fixture generator and round-trip tests); units as given.

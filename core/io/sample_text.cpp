@@ -8,6 +8,7 @@
 
 #include "core/format.hpp"
 #include "core/io/json_number.hpp"
+#include "core/recording_limits.hpp"
 
 namespace railcm {
 namespace {
@@ -52,6 +53,11 @@ std::vector<std::string_view> split_fields(std::string_view line) {
   return fields;
 }
 
+Status too_many_samples() {
+  return Status::TooLarge("holds more than " + std::to_string(kMaxRecordingSamples) +
+                          " samples, the maximum recording length");
+}
+
 }  // namespace
 
 Status parse_json_array(std::string_view text, Vec& samples) {
@@ -73,6 +79,7 @@ Status parse_json_array(std::string_view text, Vec& samples) {
         if (n.outcome != JsonNumber::Outcome::kNumber || n.length != item.size()) {
           return Status::Error("element " + std::to_string(values.size()) + " of the JSON array is not a finite number: " + quoted(item));
         }
+        if (values.size() == static_cast<size_t>(kMaxRecordingSamples)) return too_many_samples();
         values.push_back(n.value);
         start = i + 1;
       }
@@ -134,6 +141,7 @@ Status parse_csv_column(std::string_view text, int column, Vec& samples) {
       return Status::Error("line " + std::to_string(line_number) + " has " + std::to_string(n_fields) +
                            " fields where earlier lines have " + std::to_string(n_fields_expected));
     }
+    if (values.size() == static_cast<size_t>(kMaxRecordingSamples)) return too_many_samples();
     values.push_back(value);
     if (line_end == text.size()) break;
   }

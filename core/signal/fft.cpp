@@ -133,7 +133,7 @@ Status rfft(const double* x, int n, std::complex<double>* spectrum) {
   ScratchLease in(ScratchSlot::FftReal, sizeof(double) * n);
   ScratchLease out(ScratchSlot::FftComplex, sizeof(fftw_complex) * bins);
   if (!plans || !in.data() || !out.data() || !room_to_execute(n)) {
-    return Status::Error("rfft: out of memory for n = " + std::to_string(n));
+    return Status::OutOfMemory("rfft: out of memory for n = " + std::to_string(n));
   }
   std::memcpy(in.data(), x, sizeof(double) * n);
   fftw_execute_dft_r2c(plans->forward, in.as<double>(), out.as<fftw_complex>());
@@ -149,7 +149,7 @@ Status irfft(const std::complex<double>* spectrum, int n, double* x) {
   ScratchLease in(ScratchSlot::FftComplex, sizeof(fftw_complex) * bins);
   ScratchLease out(ScratchSlot::FftReal, sizeof(double) * n);
   if (!plans || !in.data() || !out.data() || !room_to_execute(n)) {
-    return Status::Error("irfft: out of memory for n = " + std::to_string(n));
+    return Status::OutOfMemory("irfft: out of memory for n = " + std::to_string(n));
   }
   std::memcpy(in.data(), static_cast<const void*>(spectrum), sizeof(fftw_complex) * bins);
   fftw_execute_dft_c2r(plans->backward, in.as<fftw_complex>(), out.as<double>());
@@ -172,7 +172,7 @@ Status rfft_direct(const double* x, int n, std::complex<double>* spectrum) {
   if (n < 1) return Status::Error("rfft: the signal is empty");
   if (!planned_alignment(x) || !planned_alignment(spectrum)) return rfft(x, n, spectrum);
   const Plans* plans = plan_cache().get(n);
-  if (!plans || !room_to_execute(n)) return Status::Error("rfft: out of memory for n = " + std::to_string(n));
+  if (!plans || !room_to_execute(n)) return Status::OutOfMemory("rfft: out of memory for n = " + std::to_string(n));
   // An out-of-place r2c transform preserves its input (FFTW's default for r2c).
   fftw_execute_dft_r2c(plans->forward, const_cast<double*>(x), reinterpret_cast<fftw_complex*>(spectrum));
   return Status::Ok();
@@ -186,7 +186,7 @@ Status irfft_unscaled_direct(std::complex<double>* spectrum, int n, double* x) {
     return Status::Ok();
   }
   const Plans* plans = plan_cache().get(n);
-  if (!plans || !room_to_execute(n)) return Status::Error("irfft: out of memory for n = " + std::to_string(n));
+  if (!plans || !room_to_execute(n)) return Status::OutOfMemory("irfft: out of memory for n = " + std::to_string(n));
   fftw_execute_dft_c2r(plans->backward, reinterpret_cast<fftw_complex*>(spectrum), x);
   return Status::Ok();
 }

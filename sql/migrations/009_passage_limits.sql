@@ -1,5 +1,5 @@
 -- Migration 9: bounds on what a passage row may hold, and the reason a passage failed.
--- The bounds are core/monitor/recording_limits.hpp's (docs/database.md, "Limits"): t_start in
+-- The bounds are core/recording_limits.hpp's (docs/database.md, "Limits"): t_start in
 -- Unix seconds from 1990-01-01 to 2100-01-01 (a time in ms or µs since 1970 lies outside), fs
 -- from 100 Hz to 100 kHz, a recording a BLOB of at most 2^22 float32 samples (16 MiB). They are
 -- triggers, since a CHECK cannot be added to an existing table; the refresh checks the same

@@ -1,0 +1,309 @@
+"""Reliability of the refresh: no passage, time, length, memory limit, full disk, kill or second
+refresh can stop it, stall it, make it repeat work or change what it computes.
+
+- Bad rows (a database written without the schema's limit triggers, as a database railcm opens
+  is untrusted): start times in ms, µs, 1e308, negative or 1e10, and a recording one sample over
+  the maximum, each fail their own passage (flags 128, the reason in `error`) within seconds;
+  the others' metrics are those of a clean database; no alert comes of them; a second refresh
+  has nothing to do. The triggers refuse such rows with SQLITE_CONSTRAINT.
+- Memory: the refresh of a database holding a maximum-length recording under address-space
+  limits from 256 MB to 4 GB (ulimit -v in a child; Release only, since AddressSanitizer cannot
+  run under such a limit) finishes, or fails with a clear error, never a signal.
+- Disk full (PRAGMA max_page_count): SQLITE_FULL with SQLite's message, integrity_check ok, and
+  a resumed refresh equals an uninterrupted one.
+- SIGKILL at seeded random moments over the whole refresh, every other one the moment the
+  refresh holds the write lock (each kill made while the process is stopped, so the test knows
+  whether it held the lock: how many landed inside a transaction is printed): the resumed
+  result equals an uninterrupted one.
+- Two refreshes at once: both succeed, no passage is computed twice (their `done` add up to the
+  passages), and the result equals one refresh's.
+"""
+import json
+import os
+import random
+import shutil
+import signal
+import sqlite3
+import subprocess
+import tempfile
+import time
+import unittest
+
+import numpy as np
+
+from railcm_test_util import CROSSINGS_CSV, EXT, SOURCE_DIR, synth_passages
+
+SCHEMA = os.path.join(SOURCE_DIR, "sql", "schema.sql")
+RULES = os.path.join(SOURCE_DIR, "sql", "alert_rules.sql")
+T0 = 1767225600.0  # 2026-01-01T00:00:00Z
+MAX_SAMPLES = 1 << 22
+SQLITE_CONSTRAINT, SQLITE_FULL = 19, 13
+RESULT_SQL = ("SELECT passage_id, method_version, train_type, flags, saturated, speed, t0, t1, peak_u, peak_v, "
+              "peak_a, c_u, c_v, c_a, f_highpass, note, used_known, error FROM passage_metrics ORDER BY passage_id")
+SANITIZED = "asan" in os.environ.get("LD_PRELOAD", "")
+
+
+def shell(db, *commands, limit_kb=None, timeout=600):
+    """Runs commands in the sqlite3 shell with railcm loaded (under `ulimit -v limit_kb` if given)."""
+    args = ["sqlite3", "-bail", db, ".load " + EXT[:-3]] + list(commands)
+    if limit_kb:
+        args = ["bash", "-c", 'ulimit -v %d && exec "$@"' % limit_kb, "bash"] + args
+    return subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+
+
+def results(db):
+    """Everything the refresh writes, but the time it ran."""
+    conn = sqlite3.connect(db)
+    out = (conn.execute(RESULT_SQL).fetchall(),
+           conn.execute("SELECT * FROM crossing_daily ORDER BY crossing_id, day").fetchall(),
+           conn.execute("SELECT rule_id, crossing_id, opened_at, value, closed_at, last_value FROM alerts "
+                        "ORDER BY alert_id").fetchall(),
+           conn.execute("SELECT evaluated_until FROM alert_state").fetchall())
+    conn.close()
+    return out
+
+
+def drop_limit_triggers(conn):
+    for (name,) in conn.execute("SELECT name FROM sqlite_schema WHERE name LIKE 'passage_limits%'").fetchall():
+        conn.execute('DROP TRIGGER "%s"' % name)
+
+
+def holds_write_lock(pid, shm):
+    """True when process pid holds the WAL write lock of the database whose -shm file is shm
+    (SQLite's unix VFS: a POSIX lock on byte 120 of the -shm file, /proc/locks)."""
+    try:
+        inode = os.stat(shm).st_ino
+    except FileNotFoundError:
+        return False
+    with open("/proc/locks") as f:
+        for line in f:
+            fields = line.split()
+            # "1: POSIX  ADVISORY  WRITE 1234 08:01:5678 120 120"
+            if len(fields) >= 8 and fields[1] == "POSIX" and fields[3] == "WRITE" and fields[4] == str(pid):
+                if int(fields[5].split(":")[2]) == inode and int(fields[6]) <= 120 <= int(
+                        fields[7] if fields[7] != "EOF" else 1 << 62):
+                    return True
+    return False
+
+
+def stop_and_kill(proc, shm):
+    """SIGSTOPs proc, tells whether it held the write lock, then SIGKILLs it."""
+    os.kill(proc.pid, signal.SIGSTOP)
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline:
+        with open("/proc/%d/stat" % proc.pid) as f:
+            if f.read().rsplit(")", 1)[1].split()[0] in ("T", "t", "Z"):
+                break
+        time.sleep(0.001)
+    inside = holds_write_lock(proc.pid, shm)
+    proc.kill()
+    proc.communicate(timeout=60)
+    return inside
+
+
+class ReliabilityTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="railcm-reliability-")
+        cls.clean = os.path.join(cls.tmp, "clean.db")
+        done = shell(cls.clean, ".read " + SCHEMA, ".read " + RULES, ".import --csv %s crossings_csv" % CROSSINGS_CSV,
+                     "INSERT INTO crossings (crossing_id, design, direction, sensor_range_g, fs, sensor_offset, line_speed) "
+                     "SELECT crossing_id, design, direction, sensor_range_g, fs_hz, sensor_offset_m, line_speed_mps "
+                     "FROM crossings_csv; DROP TABLE crossings_csv;")
+        assert done.returncode == 0, done.stderr
+        rows = synth_passages(12, 20261225)
+        conn = sqlite3.connect(cls.clean)
+        # Four passages a crossing a day, so that rollups and alerts have days.
+        for k, r in enumerate(rows):
+            conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel) VALUES (?, ?, ?, ?)",
+                         (r["crossing_id"], T0 + (k // 24) * 86400 + (k % 24) * 3000, r["fs"], r["accel"]))
+        conn.commit()
+        cls.passages = conn.execute("SELECT count(*) FROM passages").fetchone()[0]
+        conn.close()
+        cls.reference = os.path.join(cls.tmp, "reference.db")
+        shutil.copy(cls.clean, cls.reference)
+        done = shell(cls.reference, "SELECT cm_refresh(4)")
+        assert done.returncode == 0, done.stderr
+        cls.expected = results(cls.reference)
+        cls.real = rows[0]["accel"]
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def copy(self, name):
+        db = os.path.join(self.tmp, name)
+        for suffix in ("", "-wal", "-shm", "-refresh"):
+            if os.path.exists(db + suffix):
+                os.remove(db + suffix)
+        shutil.copy(self.clean, db)
+        return db
+
+    def test_bad_rows_fail_alone_and_quickly(self):
+        db = self.copy("bad-rows.db")
+        conn = sqlite3.connect(db)
+        # The triggers refuse each such row, with SQLITE_CONSTRAINT and what the bound is.
+        bad_times = [T0 * 1000, T0 * 1e6, 1e308, -T0, 1e10]
+        for t in bad_times:
+            with self.assertRaises(sqlite3.IntegrityError) as refused:
+                conn.execute("INSERT INTO passages (crossing_id, t_start, accel) VALUES ('SG 21A', ?, ?)", (t, self.real))
+            self.assertEqual(refused.exception.sqlite_errorcode & 0xff, SQLITE_CONSTRAINT)
+            self.assertIn("passages.t_start must be Unix seconds", str(refused.exception))
+        too_long = bytes(4 * (MAX_SAMPLES + 1))
+        with self.assertRaises(sqlite3.IntegrityError):
+            conn.execute("INSERT INTO passages (crossing_id, t_start, accel) VALUES ('SG 21A', ?, ?)", (T0 + 1, too_long))
+        for fs in (-5, 0, 1e9):
+            with self.assertRaises(sqlite3.IntegrityError):
+                conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel) VALUES ('SG 21A', ?, ?, ?)",
+                             (T0 + 2, fs, self.real))
+        # A database written without them: each row is its own passage's failure.
+        drop_limit_triggers(conn)
+        first_bad = 1000000
+        for k, t in enumerate(bad_times):
+            conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, accel) VALUES (?, 'SG 21A', ?, ?)",
+                         (first_bad + k, t, self.real))
+        # Beside one of SG 21A's passages: a passage of its day, counted there, nothing measured.
+        first_sg = conn.execute("SELECT min(t_start) FROM passages WHERE crossing_id = 'SG 21A' AND passage_id < ?", (first_bad,)).fetchone()[0]
+        long_day = first_sg // 86400 * 86400
+        conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, accel) VALUES (?, 'SG 21A', ?, ?)",
+                     (first_bad + len(bad_times), first_sg + 1, too_long))
+        conn.commit()
+        conn.close()
+        start = time.monotonic()
+        done = shell(db, "SELECT cm_refresh(4)", timeout=120)
+        seconds = time.monotonic() - start
+        self.assertEqual(done.returncode, 0, done.stderr)
+        summary = json.loads(done.stdout)
+        self.assertEqual(summary["errors"], len(bad_times) + 1)
+        self.assertEqual(summary["done"], self.passages + len(bad_times) + 1)
+        self.assertLess(seconds, 60)
+        rows, daily, alerts, state = results(db)
+        bad = [r for r in rows if r[0] >= first_bad]
+        for r, t in zip(bad, bad_times):
+            self.assertEqual(r[3], 128, r)
+            self.assertTrue(r[-1].startswith("t_start = "), r)
+            self.assertIn("milliseconds or microseconds", r[-1])
+        self.assertEqual(bad[-1][3], 128)
+        self.assertIn("above the maximum recording length of 4194304", bad[-1][-1])
+        # The others are exactly a clean database's; no alert, rollup or alert day comes of the bad rows.
+        self.assertEqual([r for r in rows if r[0] < first_bad], self.expected[0])
+        expected_daily = [d[:2] + (d[2] + 1,) + d[3:] if d[:2] == ("SG 21A", long_day) else d for d in self.expected[1]]
+        self.assertNotEqual(expected_daily, self.expected[1])
+        self.assertEqual(daily, expected_daily)
+        self.assertEqual(alerts, self.expected[2])
+        self.assertEqual(state, self.expected[3])
+        again = shell(db, "SELECT cm_refresh()")
+        self.assertEqual(json.loads(again.stdout)["done"], 0, again.stdout)
+        print("\n  bad rows: %d refused by the triggers, %d failed alone; refresh %.2f s"
+              % (len(bad_times) + 4, len(bad), seconds))
+
+    @unittest.skipIf(SANITIZED, "AddressSanitizer cannot run under an address-space limit")
+    def test_memory_limits_end_cleanly(self):
+        db = self.copy("memory.db")
+        conn = sqlite3.connect(db)
+        signal_ = np.frombuffer(self.real, "<f4")
+        longest = np.resize(signal_, MAX_SAMPLES).astype("<f4").tobytes()
+        conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, accel) VALUES (1000000, 'SG 21A', ?, ?)",
+                     (T0 + 7, longest))
+        conn.commit()
+        conn.close()
+        outcomes = []
+        for limit_mb in (256, 512, 1024, 2048, 4096):
+            trial = os.path.join(self.tmp, "memory-%d.db" % limit_mb)
+            shutil.copy(db, trial)
+            done = shell(trial, "SELECT cm_refresh(4)", limit_kb=limit_mb * 1024, timeout=300)
+            self.assertGreaterEqual(done.returncode, 0, "killed by signal %d under %d MB: %s"
+                                    % (-done.returncode, limit_mb, done.stderr[-2000:]))
+            self.assertNotIn("ssertion", done.stderr)
+            if done.returncode == 0:
+                summary = json.loads(done.stdout)
+                self.assertEqual(summary["done"], self.passages + 1)
+                conn = sqlite3.connect(trial)
+                failed = conn.execute("SELECT error FROM passage_metrics WHERE flags = 128").fetchall()
+                conn.close()
+                for (error,) in failed:
+                    self.assertIn("out of memory", error)
+                outcomes.append("%d MB: done, %d failed for memory" % (limit_mb, len(failed)))
+            else:
+                self.assertRegex(done.stderr.strip().splitlines()[-1], r"cm_refresh: .*(out of memory|memory)",
+                                 done.stderr[-2000:])
+                outcomes.append("%d MB: %s" % (limit_mb, done.stderr.strip().splitlines()[-1][:120]))
+            conn = sqlite3.connect(trial)
+            self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+            conn.close()
+        # With room enough, the longest recording is computed like any other.
+        self.assertTrue(outcomes[-1].startswith("4096 MB: done, 0 failed"), outcomes)
+        print("\n  memory limits: " + "; ".join(outcomes))
+
+    def test_disk_full_then_resume(self):
+        db = self.copy("full.db")
+        conn = sqlite3.connect(db, isolation_level=None)
+        conn.enable_load_extension(True)
+        conn.load_extension(EXT)
+        pages = conn.execute("PRAGMA page_count").fetchone()[0]
+        conn.execute("PRAGMA max_page_count = %d" % pages)
+        with self.assertRaises(sqlite3.Error) as full:
+            conn.execute("SELECT cm_refresh(4)").fetchall()
+        conn.close()
+        self.assertEqual(full.exception.sqlite_errorcode & 0xff, SQLITE_FULL, str(full.exception))
+        self.assertIn("database or disk is full", str(full.exception))
+        self.assertTrue(str(full.exception).startswith("cm_refresh: "), str(full.exception))
+        check = sqlite3.connect(db)
+        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        check.close()
+        done = shell(db, "SELECT cm_refresh(4)")
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertEqual(results(db), self.expected)
+
+    def test_killed_at_random_moments_resumes_to_the_same_result(self):
+        db = self.copy("killed.db")
+        start = time.monotonic()
+        probe = shell(self.copy("timing.db"), "SELECT cm_refresh(2)")
+        self.assertEqual(probe.returncode, 0, probe.stderr)
+        duration = time.monotonic() - start
+        rng = random.Random(20261225)
+        kills = inside = 0
+        for attempt in range(12):
+            # A moment anywhere in what is left of the refresh (each run resumes with less).
+            conn = sqlite3.connect(db)
+            left = conn.execute("SELECT count(*) FROM passages WHERE passage_id NOT IN "
+                                "(SELECT passage_id FROM passage_metrics)").fetchone()[0]
+            conn.close()
+            proc = subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3], "SELECT cm_refresh(2)"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            if attempt % 2 == 0:
+                time.sleep(rng.uniform(0.0, duration * max(left, 1) / self.passages))
+            else:  # the moment it next holds the write lock (a batch being written), within 5 s
+                deadline = time.monotonic() + 5
+                while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(proc.pid, db + "-shm"):
+                    time.sleep(0.0002)
+            if proc.poll() is not None:
+                proc.communicate()
+                break
+            inside += stop_and_kill(proc, db + "-shm")
+            kills += 1
+        done = shell(db, "SELECT cm_refresh(2)")
+        self.assertEqual(done.returncode, 0, done.stderr)
+        check = sqlite3.connect(db)
+        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        check.close()
+        self.assertEqual(results(db), self.expected)
+        self.assertGreater(kills, 3)
+        print("\n  refresh SIGKILLs: %d, %d of them inside a write transaction (refresh %.2f s)"
+              % (kills, inside, duration))
+
+    def test_two_refreshes_at_once_split_nothing_twice(self):
+        db = self.copy("concurrent.db")
+        procs = [subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3], "SELECT cm_refresh(4)"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+        outs = [p.communicate(timeout=600) for p in procs]
+        for p, (out, err) in zip(procs, outs):
+            self.assertEqual(p.returncode, 0, err)
+        done = [json.loads(out)["done"] for out, _ in outs]
+        self.assertEqual(sum(done), self.passages, done)
+        self.assertEqual(results(db), self.expected)
+        print("\n  two refreshes at once: done %s of %d passages" % (done, self.passages))
+
+
+if __name__ == "__main__":
+    unittest.main()
