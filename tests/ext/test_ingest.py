@@ -13,6 +13,7 @@ import numpy as np
 from railcm_test_util import EXT, SOURCE_DIR
 
 INGEST = os.path.join(SOURCE_DIR, "scripts", "railcm-ingest")
+T0 = 1767225600  # 2026-01-01T00:00:00Z, Unix s: the manifests' times are T0 + k * 600
 
 
 class IngestTest(unittest.TestCase):
@@ -35,13 +36,10 @@ class IngestTest(unittest.TestCase):
             f.write(b"\x00\x00\x80\x3f\x00")
         with open(os.path.join(self.tmp, "manifest.csv"), "w") as f:
             f.write("file,crossing_id,t_start,fs,scale,format\n"
-                    "good.csv,X 1,100,2000,,\n"
-                    "good.f32,X 1,200,2000,,\n"
-                    "good.i16,X 1,300,2000,0.01,\n"
-                    "bad.csv,X 1,400,2000,,\n"
-                    "odd.f32,X 1,500,2000,,\n"
-                    "good.f32,NO SUCH,600,2000,,\n"
-                    "missing.f32,X 1,700,2000,,\n")
+                    + "".join("%s,%s,%d,2000,%s,\n" % (name, crossing, T0 + k * 600, scale) for k, (name, crossing, scale)
+                              in enumerate([("good.csv", "X 1", ""), ("good.f32", "X 1", ""), ("good.i16", "X 1", "0.01"),
+                                            ("bad.csv", "X 1", ""), ("odd.f32", "X 1", ""), ("good.f32", "NO SUCH", ""),
+                                            ("missing.f32", "X 1", "")])))
 
     def tearDown(self):
         shutil.rmtree(self.tmp, ignore_errors=True)
@@ -59,14 +57,14 @@ class IngestTest(unittest.TestCase):
         self.assertIn("divisible by 4, found 5", done.stderr)
         self.assertIn("unknown crossing 'NO SUCH'", done.stderr)
         self.assertIn("missing.f32 (manifest line 8): no such file", done.stderr)
-        self.assertIn("3 imported, 0 already present, 4 failed", done.stderr)
+        self.assertIn("7 rows: 3 imported, 0 already present, 4 refused", done.stderr)
         conn = sqlite3.connect(self.db)
         rows = conn.execute("SELECT t_start, accel FROM passages ORDER BY t_start").fetchall()
         conn.close()
-        self.assertEqual([r[0] for r in rows], [100.0, 200.0, 300.0], "nothing of a bad file stays behind")
+        self.assertEqual([r[0] for r in rows], [T0, T0 + 600, T0 + 1200], "nothing of a bad file stays behind")
         for t, blob in rows:
             values = np.frombuffer(blob, "<f4")
-            tolerance = 0.005 + 1e-6 if t == 300.0 else 1e-6  # int16 quantisation at 0.01 m/s² per count
+            tolerance = 0.005 + 1e-6 if t == T0 + 1200 else 1e-6  # int16 quantisation at 0.01 m/s² per count
             np.testing.assert_allclose(values, self.signal, atol=tolerance * 3)
 
     def test_reimport_changes_nothing(self):
@@ -75,7 +73,7 @@ class IngestTest(unittest.TestCase):
         before = conn.execute("SELECT count(*), total(length(accel)) FROM passages").fetchone()
         conn.close()
         done = self.ingest()
-        self.assertIn("0 imported, 3 already present, 4 failed", done.stderr)
+        self.assertIn("7 rows: 0 imported, 3 already present, 4 refused", done.stderr)
         conn = sqlite3.connect(self.db)
         self.assertEqual(conn.execute("SELECT count(*), total(length(accel)) FROM passages").fetchone(), before)
         conn.close()
