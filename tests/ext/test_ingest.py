@@ -1,6 +1,14 @@
 """railcm-ingest: imports csv, f32 and i16 files from a manifest, reports bad files by name and
-line and skips them with nothing half-stored, and re-importing changes nothing."""
+line and skips them with nothing half-stored, and re-importing changes nothing. Refused, each
+with its line and reason and nothing stored: times and rates that are not finite or outside
+railcm_limits(); paths outside the manifest's folder, directories, FIFOs, devices, empty files
+and header-only CSVs (without hanging). Missing database, manifest or extension: one line, exit
+2. On a full disk (a 2 MiB tmpfs, when this machine lets the test mount one) the rows that do
+not fit are reported with SQLite's "database or disk is full", the counts are the rows stored,
+and a re-run on a larger file system completes the import as one uninterrupted run would."""
+import glob
 import os
+import re
 import shutil
 import sqlite3
 import struct
@@ -44,10 +52,107 @@ class IngestTest(unittest.TestCase):
     def tearDown(self):
         shutil.rmtree(self.tmp, ignore_errors=True)
 
-    def ingest(self):
+    def ingest(self, manifest="manifest.csv", db=None, extra=(), timeout=60):
         env = dict(os.environ, RAILCM_EXT=EXT)
-        return subprocess.run([INGEST, self.db, os.path.join(self.tmp, "manifest.csv")], capture_output=True,
-                              text=True, env=env)
+        return subprocess.run([INGEST, db or self.db, os.path.join(self.tmp, manifest), *extra], capture_output=True,
+                              text=True, env=env, timeout=timeout)
+
+    def write_manifest(self, name, rows, header="file,crossing_id,t_start,fs"):
+        with open(os.path.join(self.tmp, name), "w") as f:
+            f.write(header + "\n" + "".join(r + "\n" for r in rows))
+
+    def stored(self, db=None):
+        conn = sqlite3.connect(db or self.db)
+        try:
+            return conn.execute("SELECT count(*) FROM passages").fetchone()[0]
+        finally:
+            conn.close()
+
+    def assert_refused(self, done, cases, db=None):
+        """Every (line, needle) is reported for that manifest line; exit 1; nothing stored."""
+        self.assertEqual(done.returncode, 1, done.stderr)
+        self.assertNotIn("Traceback", done.stderr)
+        for line, needle in cases:
+            found = [l for l in done.stderr.splitlines() if "(manifest line %d): " % line in l]
+            self.assertEqual(len(found), 1, "line %d: %s" % (line, done.stderr))
+            self.assertIn(needle, found[0])
+        self.assertIn("%d rows: 0 imported, 0 already present, %d refused" % (len(cases), len(cases)), done.stderr)
+        self.assertEqual(self.stored(db), 0)
+
+    def test_times_and_rates_outside_the_limits_are_refused(self):
+        bad = [("fs", "-5", "is outside [100, 100000] Hz"), ("fs", "0", "is outside [100, 100000] Hz"),
+               ("fs", "nan", "is not a finite number"), ("fs", "1e9", "is outside [100, 100000] Hz"),
+               ("fs", "inf", "is not a finite number"), ("fs", "fast", "is not a number"),
+               ("t_start", "nan", "is not a finite number"),
+               ("t_start", "1767225600000", "is outside [631152000, 4102444800) Unix s (milliseconds?)"),
+               ("t_start", "1767225600000000", "is outside [631152000, 4102444800) Unix s (microseconds?)"), ("t_start", "1e308", "is outside"),
+               ("t_start", "-1767225600", "is outside"), ("t_start", "", "column t_start is empty")]
+        rows, cases = [], []
+        for k, (column, value, needle) in enumerate(bad):
+            t, fs = (value, "2000") if column == "t_start" else (str(T0 + k), value)
+            rows.append("good.f32,X 1,%s,%s" % (t, fs))
+            cases.append((k + 2, "column %s = %s %s" % (column, value, needle) if value else needle))
+        self.write_manifest("limits.csv", rows)
+        self.assert_refused(self.ingest("limits.csv"), cases)
+        print("times and rates refused: %d" % len(cases))
+
+    def test_hostile_paths_and_empty_recordings_are_refused_without_hanging(self):
+        # The manifest lies in a folder of its own; secret.f32 beside that folder is a valid recording.
+        folder = os.path.join(self.tmp, "m")
+        os.mkdir(folder)
+        os.mkdir(os.path.join(folder, "subdir"))
+        secret = os.path.join(self.tmp, "secret.f32")
+        shutil.copy(os.path.join(self.tmp, "good.f32"), secret)
+        os.symlink(secret, os.path.join(folder, "link.f32"))
+        os.mkfifo(os.path.join(folder, "fifo.f32"))
+        open(os.path.join(folder, "empty.f32"), "wb").close()
+        with open(os.path.join(folder, "header.csv"), "w") as f:
+            f.write("time,acceleration\n")
+        names = [("../secret.f32", "outside the manifest's folder"), (secret, "outside the manifest's folder"),
+                 ("link.f32", "outside the manifest's folder"), ("subdir", "is a directory, not a regular file"),
+                 ("fifo.f32", "is a FIFO, not a regular file"), ("/dev/zero", "outside the manifest's folder"),
+                 ("empty.f32", "no samples"), ("header.csv", "no samples")]
+        self.write_manifest("m/hostile.csv", ["%s,X 1,%d,2000" % (n, T0 + 600 * k) for k, (n, _) in enumerate(names)])
+        self.assert_refused(self.ingest("m/hostile.csv", timeout=30), [(k + 2, r) for k, (_, r) in enumerate(names)])
+        # --allow-outside: the outside recordings are imported; a device or FIFO still is not.
+        done = self.ingest("m/hostile.csv", extra=["--allow-outside"], timeout=30)
+        self.assertEqual(done.returncode, 1, done.stderr)
+        self.assertRegex(done.stderr, r"/dev/zero \(manifest line 7\): /dev/zero is a character device, not a regular file")
+        self.assertRegex(done.stderr, r"fifo.f32 \(manifest line 6\): .* is a FIFO")
+        self.assertIn("8 rows: 3 imported, 0 already present, 5 refused", done.stderr)
+        self.assertEqual(self.stored(), 3)
+        print("hostile paths and empty recordings refused: %d; with --allow-outside: 5" % len(names))
+
+    def test_a_row_already_stored_is_already_present(self):
+        self.write_manifest("one.csv", ["good.f32,X 1,%d,2000" % T0])
+        first = self.ingest("one.csv")
+        self.assertEqual(first.returncode, 0, first.stderr)
+        self.assertIn("1 rows: 1 imported, 0 already present, 0 refused", first.stderr)
+        again = self.ingest("one.csv")
+        self.assertEqual(again.returncode, 0, again.stderr)
+        self.assertIn("1 rows: 0 imported, 1 already present, 0 refused", again.stderr)
+        self.assertEqual(self.stored(), 1)
+
+    def test_usage_errors_are_one_line(self):
+        shown = subprocess.run([INGEST, "--help"], capture_output=True, text=True, timeout=30)
+        self.assertEqual(shown.returncode, 0)
+        for needle in ("crossing_id", "t_start", "fs", "format", "scale", "--allow-outside", "4194304", "1990-01-01"):
+            self.assertIn(needle, shown.stdout)
+        not_railcm = os.path.join(self.tmp, "plain.sqlite")
+        sqlite3.connect(not_railcm).execute("CREATE TABLE t(x)").connection.close()
+        manifest = os.path.join(self.tmp, "manifest.csv")
+        for argv, needle in (([os.path.join(self.tmp, "none.sqlite"), manifest], "no such database"),
+                             ([self.db, os.path.join(self.tmp, "none.csv")], "no such file"),
+                             ([self.db, self.tmp], "is a directory"),
+                             ([not_railcm, manifest], "not a railcm database"),
+                             ([self.db, manifest, "--extension", os.path.join(self.tmp, "none.so")],
+                              "cannot load the railcm extension")):
+            done = subprocess.run([INGEST, *argv], capture_output=True, text=True, timeout=30)
+            self.assertEqual(done.returncode, 2, done.stderr)
+            self.assertEqual(len(done.stderr.splitlines()), 1, done.stderr)
+            self.assertIn(needle, done.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "none.sqlite")), "a missing database is not created")
+
 
     def test_imports_good_files_and_reports_bad_ones(self):
         done = self.ingest()
@@ -77,6 +182,84 @@ class IngestTest(unittest.TestCase):
         conn = sqlite3.connect(self.db)
         self.assertEqual(conn.execute("SELECT count(*), total(length(accel)) FROM passages").fetchone(), before)
         conn.close()
+
+
+class DiskFullTest(unittest.TestCase):
+    """The database on a 2 MiB tmpfs, 12 recordings of 256 KiB each: about half fit."""
+
+    FILES = 12
+    SAMPLES = 65536
+
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="railcm-ingest-full-")
+        self.addCleanup(shutil.rmtree, self.tmp, ignore_errors=True)
+        self.small = os.path.join(self.tmp, "small")
+        os.mkdir(self.small)
+        mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", self.small], capture_output=True,
+                                 text=True, timeout=30)
+        if mounted.returncode != 0:
+            self.skipTest("cannot mount a 2 MiB tmpfs here (%s): the disk-full case is not run"
+                          % (mounted.stderr.strip() or mounted.returncode))
+        self.addCleanup(subprocess.run, ["umount", "-l", self.small], capture_output=True, timeout=30)
+        self.template = os.path.join(self.tmp, "template.sqlite")
+        subprocess.run(["sqlite3", "-bail", self.template, ".load " + EXT[:-3],
+                        ".read " + os.path.join(SOURCE_DIR, "sql", "schema.sql"),
+                        "INSERT INTO crossings (crossing_id, line_speed) VALUES ('X 1', 44.4)"],
+                       check=True, capture_output=True, timeout=60)
+        rng = np.random.default_rng(5)
+        rows = []
+        for k in range(self.FILES):
+            rng.normal(0, 2, self.SAMPLES).astype("<f4").tofile(os.path.join(self.tmp, "p%02d.f32" % k))
+            rows.append("p%02d.f32,X 1,%d,2000" % (k, T0 + 600 * k))
+        with open(os.path.join(self.tmp, "manifest.csv"), "w") as f:
+            f.write("file,crossing_id,t_start,fs\n" + "".join(r + "\n" for r in rows))
+
+    def ingest(self, db):
+        return subprocess.run([INGEST, db, os.path.join(self.tmp, "manifest.csv")], capture_output=True, text=True,
+                              env=dict(os.environ, RAILCM_EXT=EXT), timeout=120)
+
+    @staticmethod
+    def passages(db):
+        conn = sqlite3.connect(db)
+        try:
+            return conn.execute("SELECT crossing_id, t_start, fs, train_type, accel, source FROM passages "
+                                "ORDER BY crossing_id, t_start").fetchall()
+        finally:
+            conn.close()
+
+    def test_disk_full_reports_sqlite_full_and_counts_what_was_stored(self):
+        full = os.path.join(self.small, "db.sqlite")
+        shutil.copy(self.template, full)
+        done = self.ingest(full)
+        self.assertEqual(done.returncode, 1, done.stderr)
+        self.assertNotIn("no transaction is active", done.stderr)
+        self.assertNotIn("Traceback", done.stderr)
+        full_rows = [l for l in done.stderr.splitlines() if "database or disk is full" in l]
+        conn = sqlite3.connect(full)
+        self.assertEqual(conn.execute("PRAGMA integrity_check").fetchall(), [("ok",)])
+        conn.close()
+        stored = len(self.passages(full))
+        self.assertGreater(stored, 0, done.stderr)
+        self.assertLess(stored, self.FILES, done.stderr)
+        self.assertEqual(len(full_rows), self.FILES - stored, done.stderr)
+        self.assertIn("%d rows: %d imported, 0 already present, %d refused" % (self.FILES, stored, self.FILES - stored),
+                      done.stderr)
+        # Moved to a large file system (with its WAL, which may hold committed pages), a re-run
+        # imports the rest, the same rows as an uninterrupted import.
+        moved = os.path.join(self.tmp, "moved.sqlite")
+        for suffix in ("", "-wal"):
+            if os.path.exists(full + suffix):
+                shutil.copy(full + suffix, moved + suffix)
+        again = self.ingest(moved)
+        self.assertEqual(again.returncode, 0, again.stderr)
+        self.assertIn("%d rows: %d imported, %d already present, 0 refused" % (self.FILES, self.FILES - stored, stored),
+                      again.stderr)
+        whole = os.path.join(self.tmp, "whole.sqlite")
+        shutil.copy(self.template, whole)
+        self.assertEqual(self.ingest(whole).returncode, 0)
+        self.assertEqual(self.passages(moved), self.passages(whole))
+        print("disk full: %d of %d rows stored, %d reported 'database or disk is full'; the re-run imported %d"
+              % (stored, self.FILES, len(full_rows), self.FILES - stored))
 
 
 if __name__ == "__main__":
