@@ -57,6 +57,10 @@ class RefreshFuzz(unittest.TestCase):
                 return f32(np.clip(x, -rng.uniform(1, 1000), rng.uniform(1, 1000)))
             if kind == 4:
                 return f32(np.full(int(rng.integers(0, 20000)), rng.choice([0.0, 9.81, -3.4e38])))
+            if kind == 5 and rng.random() < 0.3:  # a real passage with NaN, ±inf or subnormal samples
+                x = np.frombuffer(real[int(rng.integers(0, len(real)))], "<f4").copy()
+                x[rng.integers(0, len(x), 3)] = rng.choice([np.nan, np.inf, -np.inf, 1e-45, -1e-40])
+                return x.tobytes()
             if kind == 5:
                 return "".join(chr(int(c)) for c in rng.integers(32, 0x3000, int(rng.integers(0, 300))))
             return real[int(rng.integers(0, len(real)))]
@@ -71,12 +75,18 @@ class RefreshFuzz(unittest.TestCase):
                 return float(rng.uniform(-10, 10))
             return "x" + str(rng.integers(0, 9))
 
+        used_infinities = set()
+
         def start_time(k):
             valid = 1767225600 + 600 * k
             r = rng.random()
             if r < 0.85:
                 return valid
             # Bad values made unique per passage ((crossing, t_start) is unique).
+            infinite = float("inf") if k % 2 else float("-inf")
+            if r < 0.87 and infinite not in used_infinities:  # once each: (crossing, t_start) is unique
+                used_infinities.add(infinite)
+                return infinite
             return [valid * 1000, valid * 1000000, 1e308 / (k + 1), -valid, 1e10 + k, k, k + 0.5,
                     "x%d" % k][int(rng.integers(0, 8))]
 
