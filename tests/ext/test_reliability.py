@@ -15,6 +15,8 @@ refresh can stop it, stall it, make it repeat work or change what it computes.
   refresh holds the write lock (each kill made while the process is stopped, so the test knows
   whether it held the lock: how many landed inside a transaction is printed): the resumed
   result equals an uninterrupted one.
+- SIGKILL at seeded random moments over the whole of an ingest, likewise: the rerun's passages
+  equal an uninterrupted import's.
 - Two refreshes at once: both succeed, no passage is computed twice (their `done` add up to the
   passages), and the result equals one refresh's.
 """
@@ -34,6 +36,7 @@ import numpy as np
 from railcm_test_util import CROSSINGS_CSV, EXT, SOURCE_DIR, synth_passages
 
 SCHEMA = os.path.join(SOURCE_DIR, "sql", "schema.sql")
+INGEST = os.path.join(SOURCE_DIR, "scripts", "railcm-ingest")
 RULES = os.path.join(SOURCE_DIR, "sql", "alert_rules.sql")
 T0 = 1767225600.0  # 2026-01-01T00:00:00Z
 MAX_SAMPLES = 1 << 22
@@ -291,6 +294,72 @@ class ReliabilityTest(unittest.TestCase):
         self.assertGreater(kills, 3)
         print("\n  refresh SIGKILLs: %d, %d of them inside a write transaction (refresh %.2f s)"
               % (kills, inside, duration))
+
+    def test_killed_ingest_resumes_to_the_same_passages(self):
+        folder = os.path.join(self.tmp, "recordings")
+        os.makedirs(folder, exist_ok=True)
+        conn = sqlite3.connect(self.clean)
+        rows = conn.execute("SELECT passage_id, crossing_id, t_start, fs, accel FROM passages ORDER BY passage_id").fetchall()
+        conn.close()
+        with open(os.path.join(folder, "manifest.csv"), "w") as f:
+            f.write("file,crossing_id,t_start,fs\n")
+            for pid, crossing, t, fs, accel in rows:
+                with open(os.path.join(folder, "p%d.f32" % pid), "wb") as g:
+                    g.write(accel)
+                f.write("p%d.f32,%s,%r,%r\n" % (pid, crossing, t, fs))
+
+        def empty(name):
+            db = self.copy(name)
+            conn = sqlite3.connect(db)
+            conn.execute("DELETE FROM passages")
+            conn.commit()
+            conn.close()
+            return db
+
+        def ingest(db):
+            return subprocess.Popen([INGEST, db, os.path.join(folder, "manifest.csv")], stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, env=dict(os.environ, RAILCM_EXT=EXT))
+
+        def stored(db):
+            conn = sqlite3.connect(db)
+            out = conn.execute("SELECT crossing_id, t_start, fs, accel, source FROM passages ORDER BY t_start, "
+                               "crossing_id").fetchall()
+            conn.close()
+            return out
+
+        whole = empty("ingest-whole.db")
+        start = time.monotonic()
+        proc = ingest(whole)
+        proc.communicate(timeout=300)
+        duration = time.monotonic() - start
+        self.assertEqual(proc.returncode, 0)
+        expected = stored(whole)
+        self.assertEqual(len(expected), len(rows))
+        db = empty("ingest-killed.db")
+        rng = random.Random(1225)
+        kills = inside = 0
+        for attempt in range(10):
+            proc = ingest(db)
+            if attempt % 2 == 0:
+                time.sleep(rng.uniform(0.0, duration))
+            else:
+                deadline = time.monotonic() + 5
+                while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(proc.pid, db + "-shm"):
+                    time.sleep(0.0002)
+            if proc.poll() is not None:
+                proc.communicate()
+                continue
+            inside += stop_and_kill(proc, db + "-shm")
+            kills += 1
+        proc = ingest(db)
+        proc.communicate(timeout=300)
+        self.assertEqual(proc.returncode, 0)
+        check = sqlite3.connect(db)
+        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        check.close()
+        self.assertEqual(stored(db), expected)
+        self.assertGreater(kills, 3)
+        print("\n  ingest SIGKILLs: %d, %d of them inside a write transaction (ingest %.2f s)" % (kills, inside, duration))
 
     def test_two_refreshes_at_once_split_nothing_twice(self):
         db = self.copy("concurrent.db")
