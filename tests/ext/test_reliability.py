@@ -9,8 +9,9 @@ refresh can stop it, stall it, make it repeat work or change what it computes.
 - Memory: the refresh of a database holding a maximum-length recording under address-space
   limits from 256 MB to 4 GB (ulimit -v in a child; Release only, since AddressSanitizer cannot
   run under such a limit) finishes, or fails with a clear error, never a signal.
-- Disk full (PRAGMA max_page_count): SQLITE_FULL with SQLite's message, integrity_check ok, and
-  a resumed refresh equals an uninterrupted one.
+- Disk full (PRAGMA max_page_count, and a small tmpfs where the machine lets the test mount
+  one): SQLITE_FULL with SQLite's message, integrity_check ok, and a resumed refresh (on a
+  larger filesystem) equals an uninterrupted one.
 - SIGKILL at seeded random moments over the whole refresh, every other one the moment the
   refresh holds the write lock (each kill made while the process is stopped, so the test knows
   whether it held the lock: how many landed inside a transaction is printed): the resumed
@@ -257,6 +258,39 @@ class ReliabilityTest(unittest.TestCase):
         done = shell(db, "SELECT cm_refresh(4)")
         self.assertEqual(done.returncode, 0, done.stderr)
         self.assertEqual(results(db), self.expected)
+
+    def test_full_filesystem_then_resume(self):
+        small = os.path.join(self.tmp, "small")
+        os.makedirs(small, exist_ok=True)
+        db = os.path.join(small, "full.db")
+        size_kb = os.path.getsize(self.clean) // 1024 + 48  # room for the database, not for its metrics
+        mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=%dk" % size_kb, "tmpfs", small],
+                                 capture_output=True, text=True)
+        if mounted.returncode != 0:
+            self.skipTest("cannot mount a small tmpfs here (%s): the full-filesystem case is not run"
+                          % (mounted.stderr.strip() or mounted.returncode))
+        try:
+            shutil.copy(self.clean, db)
+            done = shell(db, "SELECT cm_refresh(4)")
+            self.assertNotEqual(done.returncode, 0, done.stdout)
+            self.assertGreater(done.returncode, 0, done.stderr)
+            self.assertIn("cm_refresh: ", done.stderr)
+            self.assertIn("database or disk is full", done.stderr)
+            moved = self.copy("moved.db")
+            for suffix in ("", "-wal"):
+                if os.path.exists(db + suffix):
+                    shutil.copy(db + suffix, moved + suffix)
+        finally:
+            subprocess.run(["umount", small], capture_output=True)
+        check = sqlite3.connect(moved)
+        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        committed = check.execute("SELECT count(*) FROM passage_metrics").fetchone()[0]
+        check.close()
+        done = shell(moved, "SELECT cm_refresh(4)")
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertEqual(results(moved), self.expected)
+        print("\n  full filesystem (%d KiB): %d of %d passages committed before it filled; resumed equal"
+              % (size_kb, committed, self.passages))
 
     def test_killed_at_random_moments_resumes_to_the_same_result(self):
         db = self.copy("killed.db")
