@@ -497,6 +497,7 @@ void cm_refresh(Call& call) {
   if (batch < 1 || batch > 100000) call.fail_arg(0, "batch_size", "must be between 1 and 100000, found " + std::to_string(batch));
   require_autocommit(call, db);
   const UntrustedSchema untrusted(db);
+  const MinimumBusyTimeout busy_wait(call, db);
   const bool terminal = isatty(STDERR_FILENO);
   const RefreshLock lock(call, db, [&] {
     if (terminal) std::fprintf(stderr, "cm_refresh: waiting for another refresh of this database to finish\n");

@@ -77,6 +77,17 @@ void Statement::fail() const {
   call_.fail("SQL: " + sql_message(sqlite3_errmsg(db_)), sqlite3_errcode(db_) & 0xff);
 }
 
+MinimumBusyTimeout::MinimumBusyTimeout(const Call& call, sqlite3* db) : db_(db) {
+  if (query_int(call, db, "PRAGMA busy_timeout") == 0) {
+    sqlite3_busy_timeout(db_, kMinWriteLockWaitMs);
+    raised_ = true;
+  }
+}
+
+MinimumBusyTimeout::~MinimumBusyTimeout() {
+  if (raised_) sqlite3_busy_timeout(db_, 0);
+}
+
 Transaction::Transaction(const Call& call, sqlite3* db) : call_(call), db_(db), untrusted_(db) {
   // SQLite has already waited the connection's busy timeout inside each attempt; the loop makes
   // the wait at least kMinWriteLockWaitMs, in steps of up to 50 ms. An interrupt ends it (the

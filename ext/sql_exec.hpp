@@ -69,6 +69,21 @@ class Statement {
 // timeout (PRAGMA busy_timeout) when that is longer.
 inline constexpr int kMinWriteLockWaitMs = 10000;
 
+// For a procedure's whole call: reads wait for another connection's lock (a WAL recovery, a
+// connection closing) at least kMinWriteLockWaitMs, where the connection has no busy timeout of
+// its own (the sqlite3 shell's default); the connection's own setting is restored afterwards.
+class MinimumBusyTimeout {
+ public:
+  MinimumBusyTimeout(const Call& call, sqlite3* db);
+  ~MinimumBusyTimeout();
+  MinimumBusyTimeout(const MinimumBusyTimeout&) = delete;
+  MinimumBusyTimeout& operator=(const MinimumBusyTimeout&) = delete;
+
+ private:
+  sqlite3* db_;
+  bool raised_ = false;
+};
+
 // BEGIN IMMEDIATE ... COMMIT, for procedures that refuse to run inside a caller's transaction:
 // takes the write lock at once, waiting for it as said above (an error after that wait says how
 // long it waited); rolls back unless committed. The schema is untrusted while it is open.

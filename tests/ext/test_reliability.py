@@ -396,17 +396,19 @@ class ReliabilityTest(unittest.TestCase):
         print("\n  ingest SIGKILLs: %d, %d of them inside a write transaction (ingest %.2f s)" % (kills, inside, duration))
 
     def test_two_refreshes_at_once_split_nothing_twice(self):
-        db = self.copy("concurrent.db")
-        procs = [subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3], "SELECT cm_refresh(4)"],
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
-        outs = [p.communicate(timeout=600) for p in procs]
-        for p, (out, err) in zip(procs, outs):
-            self.assertEqual(p.returncode, 0, err)
-        done = [json.loads(out)["done"] for out, _ in outs]
-        self.assertEqual(sum(done), self.passages, done)
-        self.assertEqual(results(db), self.expected)
-        print("\n  two refreshes at once: done %s of %d passages" % (done, self.passages))
-
+        rounds = []
+        for attempt in range(3):  # three starts at the same moment: each must give the same
+            db = self.copy("concurrent.db")
+            procs = [subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3], "SELECT cm_refresh(4)"],
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+            outs = [p.communicate(timeout=600) for p in procs]
+            for p, (out, err) in zip(procs, outs):
+                self.assertEqual(p.returncode, 0, err)
+            done = [json.loads(out)["done"] for out, _ in outs]
+            self.assertEqual(sum(done), self.passages, done)
+            self.assertEqual(results(db), self.expected)
+            rounds.append(done)
+        print("\n  two refreshes at once, three times: done %s of %d passages" % (rounds, self.passages))
 
 if __name__ == "__main__":
     unittest.main()
