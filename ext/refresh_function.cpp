@@ -21,6 +21,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -54,9 +55,11 @@ struct Job {
   Vec accel;  // handed back to the pool's spares once computed
   PassageInput input;
   bool valid_time = false;        // t_start within the limits: the passage has a day
+  Eigen::Index accel_samples = 0;
   std::string decode_error;      // the row is outside the limits, or its recording unreadable
   PassageMetrics metrics;
-  std::string error;             // the chain refused a parameter, or ran out of memory
+  std::string error;             // the chain refused a parameter
+  bool out_of_memory = false;    // the chain could not have its memory
 };
 
 void bind_optional(sqlite3_stmt* stmt, int index, const std::optional<double>& value) {
@@ -186,6 +189,7 @@ class PassageReader {
       const std::string error =
           decode_float32(sqlite3_column_blob(r, 4), static_cast<size_t>(sqlite3_column_bytes(r, 4)), job.accel);
       if (!error.empty()) job.decode_error = "accel: " + error;
+      job.accel_samples = job.accel.size();
     }
     if (sqlite3_column_type(r, 7) != SQLITE_NULL) job.input.known_speed = sqlite3_column_double(r, 7);
     if (sqlite3_column_type(r, 8) != SQLITE_NULL && sqlite3_column_type(r, 9) != SQLITE_NULL) {
@@ -246,7 +250,10 @@ class BatchWriter {
     Totals batch;
     for (const Job& job : jobs) {
       const PassageMetrics& m = job.metrics;
-      const std::string& failure = !job.decode_error.empty() ? job.decode_error : job.error;
+      const std::string failure =
+          !job.decode_error.empty() ? job.decode_error
+          : job.out_of_memory       ? "out of memory computing " + std::to_string(job.accel_samples) + " samples"
+                                    : job.error;
       sqlite3_stmt* w = write_.get();
       write_.reset();
       sqlite3_bind_int64(w, 1, job.passage_id);
@@ -341,9 +348,21 @@ void raise_malloc_trim_threshold() {
 // members below, under `mutex`.
 class ComputePool {
  public:
+  // Starts up to `workers` threads: as many as the system gives (a thread's stack may not be had
+  // under an address-space limit), failing only when it gives none.
   explicit ComputePool(unsigned workers) {
     raise_malloc_trim_threshold();
-    for (unsigned w = 0; w < workers; ++w) threads_.emplace_back([this] { run(); });
+    spare.reserve(kReadAhead + workers);  // a worker's push_back below never allocates
+    std::string refusal;
+    for (unsigned w = 0; w < workers; ++w) {
+      try {
+        threads_.emplace_back([this] { run(); });
+      } catch (const std::system_error& e) {
+        refusal = e.what();
+        break;
+      }
+    }
+    if (threads_.empty()) throw SqlError("cm_refresh: cannot start a worker thread: " + refusal, SQLITE_NOMEM);
   }
   ~ComputePool() {  // also on an error or an interrupt: the workers finish their passage and stop
     {
@@ -366,20 +385,27 @@ class ComputePool {
   std::vector<Vec> spare;
 
  private:
-  // Whatever happens inside the chain is this passage's failure, never the refresh's.
-  static void compute(Job& job) {
+  // Whatever happens inside the chain is this passage's failure, never the refresh's: even a
+  // message that cannot be allocated leaves the passage marked (out_of_memory), for the
+  // connection's thread to word.
+  static void compute(Job& job) noexcept {
     if (!job.decode_error.empty()) return;
     try {
-      const Status s = compute_passage_metrics(job.accel, job.input, job.metrics);
-      if (!s.ok()) job.error = s.message();
-    } catch (const std::bad_alloc&) {
-      job.error = "out of memory computing " + std::to_string(job.accel.size()) + " samples";
-    } catch (const std::exception& e) {
-      job.error = std::string("internal error: ") + e.what();
+      try {
+        const Status s = compute_passage_metrics(job.accel, job.input, job.metrics);
+        if (s.kind() == Status::Kind::kOutOfMemory) job.out_of_memory = true;
+        else if (!s.ok()) job.error = s.message();
+      } catch (const std::bad_alloc&) {
+        job.out_of_memory = true;
+      } catch (const std::exception& e) {
+        job.error = std::string("internal error: ") + e.what();
+      } catch (...) {
+        job.error = "internal error";
+      }
     } catch (...) {
-      job.error = "internal error";
+      job.out_of_memory = true;
     }
-    if (!job.error.empty()) job.metrics = PassageMetrics();
+    if (job.out_of_memory || !job.error.empty()) job.metrics = PassageMetrics();
   }
 
   void run() {

@@ -1,5 +1,7 @@
 #include "core/monitor/passage_metrics.hpp"
 
+#include "core/signal/memory_events.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -34,7 +36,26 @@ double peak_in(const Vec& x, Eigen::Index first, Eigen::Index i0, Eigen::Index i
 
 }  // namespace
 
+namespace {
+
+Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m);
+
+}  // namespace
+
+// A step that could not have its memory fails the passage, whatever the step made of it.
 Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
+  const unsigned long long before = out_of_memory_events();
+  const Status s = compute(accel, in, m);
+  if (out_of_memory_events() != before || s.kind() == Status::Kind::kOutOfMemory) {
+    m = PassageMetrics();
+    return Status::OutOfMemory("out of memory computing " + std::to_string(accel.size()) + " samples");
+  }
+  return s;
+}
+
+namespace {
+
+Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
   m = PassageMetrics();
   if (!(in.fs > 0) || !std::isfinite(in.fs)) return Status::Error("fs = " + fmt_num(in.fs) + " Hz must be > 0");
   if (!(in.lambda_long > in.lambda_short) || !(in.lambda_short > 0)) {
@@ -153,5 +174,7 @@ Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, Passag
   }
   return Status::Ok();
 }
+
+}  // namespace
 
 }  // namespace railcm

@@ -9,10 +9,12 @@
 #include <memory>
 #include <algorithm>
 #include <mutex>
+#include <new>
 #include <string>
 #include <unordered_map>
 
 #include "core/signal/fftw_wisdom.hpp"
+#include "core/signal/memory_events.hpp"
 #include "core/signal/scratch.hpp"
 
 namespace railcm {
@@ -45,6 +47,10 @@ bool room_for_fftw(int n) {
   return true;
 }
 bool room_to_execute(int n) { return n < kProbeFromLength || room_for_fftw(n); }
+bool has_room_for_planner() {
+  if (!room_for_fftw(1 << 20)) throw std::bad_alloc();  // 16 MiB + 1 MiB
+  return true;
+}
 
 struct Plans {
   fftw_plan forward = nullptr;   // r2c, out of place
@@ -60,7 +66,10 @@ class PlanCache {
   // The plans timed once for the lengths railcm uses (scripts/make-fftw-wisdom). FFTW_ESTIMATE
   // takes a plan from wisdom where it has one; a wisdom FFTW cannot use (another FFTW version)
   // is refused whole, and every plan is then estimated.
-  PlanCache() : wisdom_loaded_(fftw_import_wisdom_from_string(kFftwWisdom) != 0) {}
+  // FFTW's planner and the wisdom take a few MiB on first use, through the aborting allocator:
+  // without room for a generous 16 MiB the cache is not made (std::bad_alloc; made on a later
+  // call that has the room).
+  PlanCache() : wisdom_loaded_(has_room_for_planner() && fftw_import_wisdom_from_string(kFftwWisdom) != 0) {}
   bool wisdom_loaded() const { return wisdom_loaded_; }
   // Returns the plans for length n, creating them on first use. The pointer stays valid for
   // the life of the cache (plans are never evicted).
@@ -90,14 +99,28 @@ class PlanCache {
   std::unordered_map<int, std::unique_ptr<Plans>> plans_;
 };
 
-PlanCache& plan_cache() {
-  static PlanCache cache;
-  return cache;
+// The process's plan cache, or null when memory for FFTW's planner cannot be had.
+PlanCache* plan_cache() {
+  try {
+    static PlanCache cache;
+    return &cache;
+  } catch (const std::bad_alloc&) {
+    return nullptr;
+  }
+}
+
+// The plans for length n, or null when memory cannot be had.
+const Plans* plans_for(int n) {
+  PlanCache* cache = plan_cache();
+  return cache ? cache->get(n) : nullptr;
 }
 
 }  // namespace
 
-bool fft_wisdom_loaded() { return plan_cache().wisdom_loaded(); }
+bool fft_wisdom_loaded() {
+  const PlanCache* cache = plan_cache();
+  return cache && cache->wisdom_loaded();
+}
 
 int fft_plan_length(int n) {
   if (n <= 8) return std::max(n, 1);
@@ -128,12 +151,12 @@ int fft_fast_length(int n) {
 
 Status rfft(const double* x, int n, std::complex<double>* spectrum) {
   if (n < 1) return Status::Error("rfft: the signal is empty");
-  const Plans* plans = plan_cache().get(n);
+  const Plans* plans = plans_for(n);
   const int bins = n / 2 + 1;
   ScratchLease in(ScratchSlot::FftReal, sizeof(double) * n);
   ScratchLease out(ScratchSlot::FftComplex, sizeof(fftw_complex) * bins);
   if (!plans || !in.data() || !out.data() || !room_to_execute(n)) {
-    return Status::OutOfMemory("rfft: out of memory for n = " + std::to_string(n));
+    return out_of_memory_status("rfft: out of memory for n = " + std::to_string(n));
   }
   std::memcpy(in.data(), x, sizeof(double) * n);
   fftw_execute_dft_r2c(plans->forward, in.as<double>(), out.as<fftw_complex>());
@@ -144,12 +167,12 @@ Status rfft(const double* x, int n, std::complex<double>* spectrum) {
 
 Status irfft(const std::complex<double>* spectrum, int n, double* x) {
   if (n < 1) return Status::Error("irfft: n = " + std::to_string(n) + " must be at least 1");
-  const Plans* plans = plan_cache().get(n);
+  const Plans* plans = plans_for(n);
   const int bins = n / 2 + 1;
   ScratchLease in(ScratchSlot::FftComplex, sizeof(fftw_complex) * bins);
   ScratchLease out(ScratchSlot::FftReal, sizeof(double) * n);
   if (!plans || !in.data() || !out.data() || !room_to_execute(n)) {
-    return Status::OutOfMemory("irfft: out of memory for n = " + std::to_string(n));
+    return out_of_memory_status("irfft: out of memory for n = " + std::to_string(n));
   }
   std::memcpy(in.data(), static_cast<const void*>(spectrum), sizeof(fftw_complex) * bins);
   fftw_execute_dft_c2r(plans->backward, in.as<fftw_complex>(), out.as<double>());
@@ -171,8 +194,8 @@ bool planned_alignment(const void* p) {
 Status rfft_direct(const double* x, int n, std::complex<double>* spectrum) {
   if (n < 1) return Status::Error("rfft: the signal is empty");
   if (!planned_alignment(x) || !planned_alignment(spectrum)) return rfft(x, n, spectrum);
-  const Plans* plans = plan_cache().get(n);
-  if (!plans || !room_to_execute(n)) return Status::OutOfMemory("rfft: out of memory for n = " + std::to_string(n));
+  const Plans* plans = plans_for(n);
+  if (!plans || !room_to_execute(n)) return out_of_memory_status("rfft: out of memory for n = " + std::to_string(n));
   // An out-of-place r2c transform preserves its input (FFTW's default for r2c).
   fftw_execute_dft_r2c(plans->forward, const_cast<double*>(x), reinterpret_cast<fftw_complex*>(spectrum));
   return Status::Ok();
@@ -185,8 +208,8 @@ Status irfft_unscaled_direct(std::complex<double>* spectrum, int n, double* x) {
     for (int i = 0; i < n; ++i) x[i] *= n;
     return Status::Ok();
   }
-  const Plans* plans = plan_cache().get(n);
-  if (!plans || !room_to_execute(n)) return Status::OutOfMemory("irfft: out of memory for n = " + std::to_string(n));
+  const Plans* plans = plans_for(n);
+  if (!plans || !room_to_execute(n)) return out_of_memory_status("irfft: out of memory for n = " + std::to_string(n));
   fftw_execute_dft_c2r(plans->backward, reinterpret_cast<fftw_complex*>(spectrum), x);
   return Status::Ok();
 }

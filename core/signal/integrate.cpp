@@ -23,6 +23,7 @@
 // impulse response an alternating tail decaying only like 1/t; zero padding's jumps measured
 // ~2e-6 of the velocity through it, 20 tau inside the record. A smooth bridge has no content
 // near fs/2.
+#include "core/signal/memory_events.hpp"
 #include "core/signal/integrate.hpp"
 
 #include <algorithm>
@@ -222,7 +223,7 @@ Status SpectralIntegrator::prepare_extended(ConstVecRef x, double fs, double f_l
   double* ext = signal_->as<double>();
   std::complex<double>* spectrum = spectrum_->as<std::complex<double>>();
   if (!ext || !spectrum || !work_->data())
-    return Status::Error("integrate_fd: out of memory for n = " + std::to_string(n));
+    return out_of_memory_status("integrate_fd: out of memory for n = " + std::to_string(n));
   Eigen::Map<Vec>(ext + padding, n) = x;
   // The reflections are about robust end levels, not the end samples themselves: with noisy
   // data an end sample is off by the noise, and reflecting about it offsets the whole extension
@@ -315,7 +316,7 @@ Status SpectralIntegrator::move_end_levels(double level_left, double level_right
                          " and n - 1 = " + std::to_string(n_ - 1) + ")");
   }
   const auto unit = level_spectra(n_, padding_, length_);
-  if (!unit) return Status::Error("integrate_fd: out of memory for the level spectra");
+  if (!unit) return out_of_memory_status("integrate_fd: out of memory for the level spectra");
   const double dl = level_left - level_left_, dr = level_right - level_right_;
   std::complex<double>* spectrum = spectrum_->as<std::complex<double>>();
   const int bins = length_ / 2 + 1;

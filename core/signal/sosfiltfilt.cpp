@@ -1,4 +1,5 @@
 #include "core/signal/sosfiltfilt.hpp"
+#include "core/signal/memory_events.hpp"
 
 #include <algorithm>
 #include <string>
@@ -119,7 +120,7 @@ Status filter_both_ways(const SosMatrix& sos, ConstVecRef x, Eigen::Index skip, 
   const Eigen::Index m = n + 2 * edge;
   ScratchLease lease(ScratchSlot::FilterSignal, sizeof(double) * m);
   if (!lease.data())
-    return Status::Error("sosfiltfilt: out of memory for " + std::to_string(n) + " samples");
+    return out_of_memory_status("sosfiltfilt: out of memory for " + std::to_string(n) + " samples");
   Eigen::Map<Vec> ext(lease.as<double>(), m);
   for (Eigen::Index i = 0; i < edge; ++i) ext[i] = 2.0 * x[0] - x[edge - i];
   ext.segment(edge, n) = x;

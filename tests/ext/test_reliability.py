@@ -8,7 +8,8 @@ refresh can stop it, stall it, make it repeat work or change what it computes.
   has nothing to do. The triggers refuse such rows with SQLITE_CONSTRAINT.
 - Memory: the refresh of a database holding a maximum-length recording under address-space
   limits from 256 MB to 4 GB (ulimit -v in a child; Release only, since AddressSanitizer cannot
-  run under such a limit) finishes, or fails with a clear error, never a signal.
+  run under such a limit) finishes, or fails with a clear error, never a signal; so do a
+  simulation, a scan import and an ingest under 256 MB, 1 GB and 4 GB.
 - Disk full (PRAGMA max_page_count, and a small tmpfs where the machine lets the test mount
   one): SQLITE_FULL with SQLite's message, integrity_check ok, and a resumed refresh (on a
   larger filesystem) equals an uninterrupted one.
@@ -34,7 +35,7 @@ import unittest
 
 import numpy as np
 
-from railcm_test_util import CROSSINGS_CSV, EXT, SOURCE_DIR, synth_passages
+from railcm_test_util import BUILD_DIR, CROSSINGS_CSV, EXT, SOURCE_DIR, synth_passages
 
 SCHEMA = os.path.join(SOURCE_DIR, "sql", "schema.sql")
 INGEST = os.path.join(SOURCE_DIR, "scripts", "railcm-ingest")
@@ -224,9 +225,12 @@ class ReliabilityTest(unittest.TestCase):
                 self.assertEqual(summary["done"], self.passages + 1)
                 conn = sqlite3.connect(trial)
                 failed = conn.execute("SELECT error FROM passage_metrics WHERE flags = 128").fetchall()
+                computed = [r for r in conn.execute(RESULT_SQL).fetchall() if r[3] != 128 and r[0] != 1000000]
                 conn.close()
                 for (error,) in failed:
-                    self.assertIn("out of memory", error)
+                    self.assertRegex(error, r"^out of memory computing \d+ samples$")
+                # A lack of memory fails a passage; it never changes what is computed.
+                self.assertEqual(computed, [r for r in self.expected[0] if r[0] in {c[0] for c in computed}])
                 outcomes.append("%d MB: done, %d failed for memory" % (limit_mb, len(failed)))
             else:
                 self.assertRegex(done.stderr.strip().splitlines()[-1], r"cm_refresh: .*(out of memory|memory)",
@@ -237,6 +241,57 @@ class ReliabilityTest(unittest.TestCase):
             conn.close()
         # With room enough, the longest recording is computed like any other.
         self.assertTrue(outcomes[-1].startswith("4096 MB: done, 0 failed"), outcomes)
+        print("\n  memory limits: " + "; ".join(outcomes))
+
+    @unittest.skipIf(SANITIZED, "AddressSanitizer cannot run under an address-space limit")
+    def test_memory_limits_end_cleanly_for_simulations_and_imports(self):
+        cloud = os.path.join(self.tmp, "nominal.ply")
+        subprocess.run([os.path.join(BUILD_DIR, "railcm-geometry"), "cloud", "NOMINAL", cloud], check=True,
+                       capture_output=True, timeout=300)
+        folder = os.path.join(self.tmp, "few")
+        os.makedirs(folder, exist_ok=True)
+        conn = sqlite3.connect(self.clean)
+        with open(os.path.join(folder, "manifest.csv"), "w") as f:
+            f.write("file,crossing_id,t_start,fs\n")
+            for pid, crossing, t, fs, accel in conn.execute(
+                    "SELECT passage_id, crossing_id, t_start, fs, accel FROM passages LIMIT 6"):
+                with open(os.path.join(folder, "p%d.f32" % pid), "wb") as g:
+                    g.write(accel)
+                f.write("p%d.f32,%s,%r,%r\n" % (pid, crossing, t, fs))
+        conn.close()
+        jobs = {
+            "simulation": lambda db, kb: shell(db, "SELECT json_extract(mbs_summary('{}'), '$.q_max') > 0",
+                                               limit_kb=kb, timeout=300),
+            "scan import": lambda db, kb: shell(db, "SELECT geo_import_scan('NOMINAL', 1559606400, '%s') IS NOT NULL"
+                                                % cloud, limit_kb=kb, timeout=300),
+            "ingest": lambda db, kb: subprocess.run(
+                ["bash", "-c", 'ulimit -v %d && exec "$@"' % kb, "bash", INGEST, db,
+                 os.path.join(folder, "manifest.csv")], capture_output=True, text=True, timeout=300,
+                env=dict(os.environ, RAILCM_EXT=EXT)),
+        }
+        outcomes = []
+        for name, job in jobs.items():
+            for limit_mb in (256, 1024, 4096):
+                db = self.copy("memory-job.db")
+                if name == "ingest":
+                    conn = sqlite3.connect(db)
+                    conn.execute("DELETE FROM passages")
+                    conn.commit()
+                    conn.close()
+                done = job(db, limit_mb * 1024)
+                self.assertGreaterEqual(done.returncode, 0, "%s killed by signal %d under %d MB: %s"
+                                        % (name, -done.returncode, limit_mb, done.stderr[-2000:]))
+                self.assertNotIn("ssertion", done.stderr)
+                if done.returncode == 0:
+                    outcomes.append("%s %d MB: done" % (name, limit_mb))
+                else:
+                    last = done.stderr.strip().splitlines()[-1]
+                    self.assertRegex(last, r"(mbs_summary|geo_import_scan|railcm-ingest)\b.*memory", done.stderr[-2000:])
+                    outcomes.append("%s %d MB: %s" % (name, limit_mb, last[:100]))
+                conn = sqlite3.connect(db)
+                self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+                conn.close()
+            self.assertTrue(outcomes[-1].endswith("4096 MB: done"), outcomes)
         print("\n  memory limits: " + "; ".join(outcomes))
 
     def test_disk_full_then_resume(self):
