@@ -1,9 +1,7 @@
 #include "core/calib/calibration_problem.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <thread>
 
 #include "core/calib/numerics_threads.hpp"
 #include "core/calib/parallel_for_each.hpp"
@@ -63,7 +61,8 @@ Status make_calibration_problem(const sim::SimParams& base, const std::vector<Si
   return Status::Ok();
 }
 
-Status simulated_signature(const CalibrationProblem& problem, const TrackParameters& t, size_t case_index, Vec& u) {
+Status simulated_signature(const CalibrationProblem& problem, const TrackParameters& t, size_t case_index, Vec& u,
+                           const StopToken* stop) {
   if (case_index >= problem.cases.size()) return Status::Error("no simulation case " + std::to_string(case_index));
   const SimulationCase& c = problem.cases[case_index];
   sim::SimParams params = problem.base;
@@ -72,7 +71,7 @@ Status simulated_signature(const CalibrationProblem& problem, const TrackParamet
   apply_track_parameters(t, problem.space, params);
   RAILCM_RETURN_IF_ERROR(params.validate());
   sim::SimResult result;
-  RAILCM_RETURN_IF_ERROR(sim::simulate(params, c.excitation, result));
+  RAILCM_RETURN_IF_ERROR(sim::simulate(params, c.excitation, result, stop));
   Vec accel;
   double t_center = 0;
   RAILCM_RETURN_IF_ERROR(padded_recording(params, result, problem.pad_seconds, accel, t_center));
@@ -107,33 +106,30 @@ Status evaluate_track_parameters(const CalibrationProblem& problem, const TrackP
   return Status::Ok();
 }
 
-void evaluate_batch(const CalibrationProblem& problem, const std::vector<TrackParameters>& points, unsigned threads,
-                    std::vector<Evaluation>& out) {
+bool evaluate_batch(const CalibrationProblem& problem, const std::vector<TrackParameters>& points, unsigned threads,
+                    std::vector<Evaluation>& out, const std::function<bool()>& stop) {
   const size_t n_cases = problem.cases.size();
   const size_t items = points.size() * n_cases;
   std::vector<Vec> signatures(items);
   std::vector<std::string> errors(items);
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t i = next++; i < items; i = next++) {
-      const size_t point = i / n_cases, c = i % n_cases;
-      const Status s = status_catching([&] { return simulated_signature(problem, points[point], c, signatures[i]); });
-      if (!s.ok()) errors[i] = "case '" + problem.cases[c].label + "': " + s.message();
-    }
+  // The calling thread polls stop() (every 50 ms at most) while the pool simulates; once it
+  // is true the token ends the running simulations within a time step.
+  StopToken token;
+  auto work = [&](size_t i) {
+    const size_t point = i / n_cases, c = i % n_cases;
+    const Status s =
+        status_catching([&] { return simulated_signature(problem, points[point], c, signatures[i], &token); });
+    if (!s.ok()) errors[i] = "case '" + problem.cases[c].label + "': " + s.message();
   };
-  std::vector<std::thread> pool;
-  const unsigned n = std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(std::max<size_t>(items, 1))));
-  for (unsigned k = 1; k < n; ++k) {
-    pool.emplace_back([&] {
-      use_one_numerics_thread();
-      work();
-    });
+  const bool complete = parallel_for_each(items, threads, work, [](size_t) {}, [&] {
+    if (!stop || !stop()) return false;
+    token.request_stop();
+    return true;
+  });
+  if (!complete) {
+    out.clear();
+    return false;
   }
-  {
-    const NumericsThreadScope one_here;  // the caller's thread too, restored afterwards
-    work();
-  }
-  for (auto& t : pool) t.join();
   out.assign(points.size(), Evaluation());
   for (size_t p = 0; p < points.size(); ++p) {
     out[p].simulations = static_cast<int>(n_cases);
@@ -149,6 +145,7 @@ void evaluate_batch(const CalibrationProblem& problem, const std::vector<TrackPa
     if (!s.ok()) out[p] = Evaluation(), out[p].error = s.message();
     out[p].simulations = static_cast<int>(n_cases);
   }
+  return true;
 }
 
 }  // namespace railcm::calib

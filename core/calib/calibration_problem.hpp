@@ -8,6 +8,7 @@
 // (displacement_signature), so both carry the same processing.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -64,7 +65,9 @@ Status make_calibration_problem(const sim::SimParams& base, const std::vector<Si
                                 CalibrationProblem& problem);
 
 // The signature of one case at the parameters t.
-Status simulated_signature(const CalibrationProblem& problem, const TrackParameters& t, size_t case_index, Vec& u);
+// `stop` (optional) ends the simulation early with "interrupted".
+Status simulated_signature(const CalibrationProblem& problem, const TrackParameters& t, size_t case_index, Vec& u,
+                           const StopToken* stop = nullptr);
 
 // From the cases' signatures: objective = sqrt(mean over passages and samples of
 // (u_meas - mean over cases of u_sim)^2) in m; residual = (mean u_meas - mean u_sim) / sqrt(samples),
@@ -76,8 +79,11 @@ Status evaluate_track_parameters(const CalibrationProblem& problem, const TrackP
 
 // A batch on `threads` threads (each simulation of each point on its own, so that a batch of
 // one point still uses every thread); a failed simulation leaves NaN and its message in the
-// evaluation.
-void evaluate_batch(const CalibrationProblem& problem, const std::vector<TrackParameters>& points, unsigned threads,
-                    std::vector<Evaluation>& out);
+// evaluation. Runs on core/calib/parallel_for_each's pool while the calling thread polls
+// `stop` (optional; every 50 ms at most): once it returns true, the running simulations end
+// within a time step, `out` is cleared and the function returns false (nothing evaluated is
+// kept: a rerun evaluates the batch again). Returns true when every point was evaluated.
+bool evaluate_batch(const CalibrationProblem& problem, const std::vector<TrackParameters>& points, unsigned threads,
+                    std::vector<Evaluation>& out, const std::function<bool()>& stop = {});
 
 }  // namespace railcm::calib

@@ -44,8 +44,8 @@ Extent excitation_extent(const WheelTrajectory& t) {
 
 class Run {
  public:
-  Run(const SimParams& p, const SimExcitation& e)
-      : p_(p), ex_(e), law_(p.contact == "linear", p.vehicle.wheel_radius, p.static_wheel_load()) {}
+  Run(const SimParams& p, const SimExcitation& e, const StopToken* stop)
+      : p_(p), ex_(e), stop_(stop), law_(p.contact == "linear", p.vehicle.wheel_radius, p.static_wheel_load()) {}
 
   Status execute(SimResult& out);
 
@@ -68,6 +68,7 @@ class Run {
 
   const SimParams& p_;
   const SimExcitation& ex_;
+  const StopToken* stop_;  // may be null
   ContactLaw law_;
   TrackModel track_;
   VehicleModel vehicle_;
@@ -78,7 +79,9 @@ class Run {
   int factorisations_ = 0;
 };
 
+// The wall-clock limit and the caller's stop token (polled on its own at every time step too).
 Status Run::check_clock(Clock::time_point start) const {
+  RAILCM_RETURN_IF_ERROR(check_stop(stop_));
   const double s = std::chrono::duration<double>(Clock::now() - start).count();
   if (s > p_.limits.max_seconds) {
     return Status::Error("the run exceeded max_seconds = " + fmt_num(p_.limits.max_seconds) + " s of wall time");
@@ -434,6 +437,7 @@ Status Run::execute(SimResult& out) {
     for (int wheel = 0; wheel < 4; ++wheel) q[wheel] = res.force[wheel];
     record(k + 1, t1, q, rps);
     if ((k & 63) == 63) RAILCM_RETURN_IF_ERROR(check_clock(start));
+    RAILCM_RETURN_IF_ERROR(check_stop(stop_));  // one relaxed atomic load a step
   }
 
   // The sensor's view.
@@ -466,16 +470,16 @@ Status Run::execute(SimResult& out) {
 
 }  // namespace
 
-Status simulate(const SimParams& params, const SimExcitation& excitation, SimResult& result) {
-  Run run(params, excitation);
+Status simulate(const SimParams& params, const SimExcitation& excitation, SimResult& result, const StopToken* stop) {
+  Run run(params, excitation, stop);
   return run.execute(result);
 }
 
-Status simulate(const SimParams& params, SimResult& result) {
+Status simulate(const SimParams& params, SimResult& result, const StopToken* stop) {
   RAILCM_RETURN_IF_ERROR(params.validate());
   SimExcitation excitation;
   RAILCM_RETURN_IF_ERROR(make_dip_excitation(params, excitation));
-  return simulate(params, excitation, result);
+  return simulate(params, excitation, result, stop);
 }
 
 }  // namespace railcm::sim

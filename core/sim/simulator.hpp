@@ -11,6 +11,7 @@
 #include "core/sim/sim_params.hpp"
 #include "core/sim/wheel_trajectory.hpp"
 #include "core/status.hpp"
+#include "core/stop_token.hpp"
 
 namespace railcm::sim {
 
@@ -48,10 +49,13 @@ struct SimResult {
 };
 
 // Runs the simulation for the given excitation (validated: each excited wheel starts at
-// least 2 m before its excitation and ends at least 2 m after it).
-Status simulate(const SimParams& params, const SimExcitation& excitation, SimResult& result);
+// least 2 m before its excitation and ends at least 2 m after it). `stop` (optional, set from
+// another thread) is polled at every time step and beside each wall-clock check of the set-up:
+// once set, the run returns the error "interrupted" (kInterruptedMessage) within one step.
+Status simulate(const SimParams& params, const SimExcitation& excitation, SimResult& result,
+                const StopToken* stop = nullptr);
 
 // Same, with the parametric dip of the params (make_dip_excitation).
-Status simulate(const SimParams& params, SimResult& result);
+Status simulate(const SimParams& params, SimResult& result, const StopToken* stop = nullptr);
 
 }  // namespace railcm::sim

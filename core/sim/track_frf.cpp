@@ -26,7 +26,7 @@ Vec load_vector(const TrackModel& m, const std::vector<PointLoad>& loads) {
 
 // Solves the dynamic-stiffness system per frequency; returns x's projection on `pick`.
 Status sweep(const SimParams& p, const TrackModel& m, const Vec& f, const Vec& pick, ConstVecRef freqs,
-             Eigen::VectorXcd& out) {
+             Eigen::VectorXcd& out, const StopToken* stop) {
   const auto start = std::chrono::steady_clock::now();
   for (Eigen::Index i = 0; i < freqs.size(); ++i) {
     if (!(freqs[i] > 0) || !std::isfinite(freqs[i])) {
@@ -43,6 +43,7 @@ Status sweep(const SimParams& p, const TrackModel& m, const Vec& f, const Vec& p
   for (Eigen::Index i = 0; i < freqs.size(); ++i) {
     const double w = 2 * std::numbers::pi * freqs[i];
     const SparseC a = kc + cd(0, w) * cc - cd(w * w, 0) * mc;
+    RAILCM_RETURN_IF_ERROR(check_stop(stop));
     lu.factorize(a);
     if (lu.info() != Eigen::Success) {
       return Status::Error("the dynamic stiffness is singular at " + fmt_num(freqs[i]) + " Hz");
@@ -60,7 +61,7 @@ Status sweep(const SimParams& p, const TrackModel& m, const Vec& f, const Vec& p
 }  // namespace
 
 Status rail_receptance(const SimParams& params, const std::vector<PointLoad>& loads, int rail, double x,
-                       ConstVecRef freqs, Eigen::VectorXcd& frf) {
+                       ConstVecRef freqs, Eigen::VectorXcd& frf, const StopToken* stop) {
   RAILCM_RETURN_IF_ERROR(params.validate());
   TrackModel m;
   RAILCM_RETURN_IF_ERROR(build_track_model(params, m));
@@ -74,10 +75,11 @@ Status rail_receptance(const SimParams& params, const std::vector<PointLoad>& lo
   Vec pick = Vec::Zero(m.n_dofs);
   const RailPoint rp = m.rail_point(rail, x);
   for (int i = 0; i < 4; ++i) pick[rp.dofs[i]] += rp.weights[i];
-  return sweep(params, m, f, pick, freqs, frf);
+  return sweep(params, m, f, pick, freqs, frf, stop);
 }
 
-Status track_frf(const SimParams& params, FrfResponse response, ConstVecRef freqs, Eigen::VectorXcd& frf) {
+Status track_frf(const SimParams& params, FrfResponse response, ConstVecRef freqs, Eigen::VectorXcd& frf,
+                 const StopToken* stop) {
   RAILCM_RETURN_IF_ERROR(params.validate());
   TrackModel m;
   RAILCM_RETURN_IF_ERROR(build_track_model(params, m));
@@ -85,7 +87,7 @@ Status track_frf(const SimParams& params, FrfResponse response, ConstVecRef freq
   if (response == FrfResponse::kRailReceptance) {
     const double xm = xs + 0.5 * params.sleeper_spacing;
     Eigen::VectorXcd h;
-    RAILCM_RETURN_IF_ERROR(rail_receptance(params, {{0, xm, -1.0}}, 0, xm, freqs, h));
+    RAILCM_RETURN_IF_ERROR(rail_receptance(params, {{0, xm, -1.0}}, 0, xm, freqs, h, stop));
     frf = h;  // a unit upward load gives the receptance with z up
     return Status::Ok();
   }
@@ -93,7 +95,7 @@ Status track_frf(const SimParams& params, FrfResponse response, ConstVecRef freq
   Vec pick = Vec::Zero(m.n_dofs);
   pick[m.sensor_dof()] = 1;
   Eigen::VectorXcd h;
-  RAILCM_RETURN_IF_ERROR(sweep(params, m, f, pick, freqs, h));
+  RAILCM_RETURN_IF_ERROR(sweep(params, m, f, pick, freqs, h, stop));
   frf.resize(h.size());
   for (Eigen::Index i = 0; i < h.size(); ++i) {
     const double w = 2 * std::numbers::pi * freqs[i];

@@ -9,6 +9,7 @@
 
 #include "core/eigen_types.hpp"
 #include "core/sim/static_track.hpp"
+#include "core/stop_token.hpp"
 
 namespace railcm::sim {
 
@@ -17,12 +18,14 @@ enum class FrfResponse {
   kRailReceptance,      // m/N, crossing rail at mid-span after the sensor sleeper, load at the same point
 };
 
-// Complex FRF at the given frequencies (Hz, > 0).
-Status track_frf(const SimParams& params, FrfResponse response, ConstVecRef frequencies, Eigen::VectorXcd& frf);
+// Complex FRF at the given frequencies (Hz, > 0). `stop` (optional, set from another thread) is
+// polled before each frequency's factorisation: once set, the sweep returns "interrupted".
+Status track_frf(const SimParams& params, FrfResponse response, ConstVecRef frequencies, Eigen::VectorXcd& frf,
+                 const StopToken* stop = nullptr);
 
 // General form: unit-amplitude loads (PointLoad.force is the complex weight's real factor,
 // downwards positive) and the response (displacement per N, z up) of rail `rail` at x.
 Status rail_receptance(const SimParams& params, const std::vector<PointLoad>& loads, int rail, double x,
-                       ConstVecRef frequencies, Eigen::VectorXcd& frf);
+                       ConstVecRef frequencies, Eigen::VectorXcd& frf, const StopToken* stop = nullptr);
 
 }  // namespace railcm::sim

@@ -87,7 +87,7 @@ TEST(CalibrationProblem, CasesSimulatedAsMeasuredGiveZeroResidualAtTheirParamete
   TrackParameters wrong = s.truth;
   wrong.ballast_stiffness = 15e6;
   std::vector<Evaluation> e;
-  evaluate_batch(problem, std::vector<TrackParameters>{s.truth, wrong}, 2, e);
+  ASSERT_TRUE(evaluate_batch(problem, std::vector<TrackParameters>{s.truth, wrong}, 2, e));
   ASSERT_EQ(e.size(), 2u);
   ASSERT_TRUE(e[0].error.empty()) << e[0].error;
   ASSERT_TRUE(e[1].error.empty()) << e[1].error;
@@ -103,6 +103,10 @@ TEST(CalibrationProblem, CasesSimulatedAsMeasuredGiveZeroResidualAtTheirParamete
   Evaluation serial;
   ASSERT_TRUE(evaluate_track_parameters(problem, wrong, serial).ok());
   EXPECT_DOUBLE_EQ(serial.objective, e[1].objective);
+  // A stop poll that answers true ends the batch: nothing evaluated is returned.
+  std::vector<Evaluation> stopped;
+  EXPECT_FALSE(evaluate_batch(problem, std::vector<TrackParameters>{wrong}, 2, stopped, [] { return true; }));
+  EXPECT_TRUE(stopped.empty());
 }
 
 TEST(CalibrationProblem, FailedCaseNamesItself) {
