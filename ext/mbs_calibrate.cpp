@@ -45,6 +45,11 @@ struct CalibrateOptions {
   std::vector<JsonMember> sim_overrides;  // resolution etc.
 };
 
+constexpr double kMaxPassages = 1000;  // the `passages` option's ceiling
+
+// ", found V" for an option's refused value (", found a non-number" when it is not a number).
+std::string found(const double* number) { return ", found " + (number ? fmt_num(*number) : std::string("a non-number")); }
+
 CalibrateOptions parse_calibrate_options(const Call& call, std::string_view text) {
   CalibrateOptions o;
   std::vector<JsonMember> members;
@@ -60,28 +65,32 @@ CalibrateOptions parse_calibrate_options(const Call& call, std::string_view text
       }
       o.method = *str;
     } else if (m.key == "passages" || m.key == "threads") {
-      if (!number || *number < (m.key == "passages" ? 1 : 0) || *number != std::floor(*number) || *number > 1000) {
-        call.fail("options_json: \"" + m.key + "\" must be a whole number" + (m.key == "passages" ? " >= 1" : " >= 0"));
+      const bool passages = m.key == "passages";
+      const double ceiling = passages ? kMaxPassages : kMaxThreads;
+      if (!number || *number < (passages ? 1 : 0) || *number != std::floor(*number) || *number > ceiling) {
+        call.fail("options_json: \"" + m.key + "\" must be a whole number from " + (passages ? "1" : "0") + " to " +
+                  fmt_num(ceiling) + found(number));
       }
       (m.key == "passages" ? o.passages : o.threads) = static_cast<long long>(*number);
     } else if (m.key == "keep" || m.key == "keep_max" || m.key == "screening_iterations" || m.key == "max_iterations") {
       const bool positive = m.key == "keep" || m.key == "keep_max";
       if (!number || *number < (positive ? 1 : 0) || *number != std::floor(*number) || *number > 50) {
-        call.fail("options_json: \"" + m.key + "\" must be a whole number from " + (positive ? "1" : "0") + " to 50");
+        call.fail("options_json: \"" + m.key + "\" must be a whole number from " + (positive ? "1" : "0") + " to 50" +
+                  found(number));
       }
       const int value = static_cast<int>(*number);
       (m.key == "keep" ? o.optimiser.keep : m.key == "keep_max" ? o.optimiser.keep_max
                                           : m.key == "max_iterations" ? o.optimiser.max_iterations
                                                                       : o.optimiser.screening_iterations) = value;
     } else if (m.key == "difference_step") {
-      if (!number || !(*number > 0) || *number > 0.5) call.fail("options_json: \"difference_step\" must be a number in (0, 0.5]");
+      if (!number || !(*number > 0) || *number > 0.5) call.fail("options_json: \"difference_step\" must be a number in (0, 0.5]" + found(number));
       o.optimiser.difference_step = *number;
     } else if (m.key == "keep_ratio") {
-      if (!number || !(*number >= 1) || *number > 100) call.fail("options_json: \"keep_ratio\" must be a number from 1 to 100");
+      if (!number || !(*number >= 1) || *number > 100) call.fail("options_json: \"keep_ratio\" must be a number from 1 to 100" + found(number));
       o.optimiser.keep_ratio = *number;
     } else if (m.key == "speeds" || m.key == "wheels" || m.key == "screening_speeds" || m.key == "screening_wheels") {
       if (!number || *number < 1 || *number != std::floor(*number) || *number > 19) {
-        call.fail("options_json: \"" + m.key + "\" must be a whole number from 1 to 19");
+        call.fail("options_json: \"" + m.key + "\" must be a whole number from 1 to 19" + found(number));
       }
       (m.key == "speeds" ? o.speeds : m.key == "wheels" ? o.wheels : m.key == "screening_speeds" ? o.screening_speeds
                                                                                               : o.screening_wheels) =
@@ -370,7 +379,11 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
       }
       if (!missing.empty()) {
         std::vector<calib::Evaluation> fresh;
-        calib::evaluate_batch(prob, missing, threads, fresh);
+        StopToken token;  // set by the poll, on this thread, once db is interrupted
+        if (!calib::evaluate_batch(prob, missing, threads, fresh, interrupt_poll(db, token))) {
+          stopped = true;  // nothing of the batch is stored: a rerun evaluates it again
+          return false;
+        }
         Transaction txn(call, db);
         const double now = unix_now();
         for (size_t j = 0; j < missing.size(); ++j) {

@@ -15,6 +15,7 @@
 #include "core/sim/track_frf.hpp"
 #include "ext/functions.hpp"
 #include "ext/geo_store.hpp"
+#include "ext/mbs_jobs.hpp"
 
 namespace railcm::ext {
 namespace {
@@ -76,10 +77,11 @@ RunInput params_arg(const Call& call, int i) {
 }
 
 // Runs the simulation; with stored geometry also returns the kinematics' dip angle and transition.
+// The simulation runs on a pool thread while this one watches for sqlite3_interrupt.
 void run(sqlite3* db, const Call& call, RunInput& in, sim::SimResult& result, double& dip_angle, double& transition) {
   dip_angle = transition = std::nan("");
   if (!in.stored_geometry()) {
-    call.check(sim::simulate(in.params, result));
+    call.check(run_interruptible(db, [&](const StopToken* stop) { return sim::simulate(in.params, result, stop); }));
     return;
   }
   sim::SimExcitation excitation;
@@ -88,7 +90,9 @@ void run(sqlite3* db, const Call& call, RunInput& in, sim::SimResult& result, do
   // The void centre (when not set) and the summaries' reference follow the transition.
   in.params.dip_position = transition;
   call.check(in.params.validate());
-  call.check(sim::simulate(in.params, excitation, result));
+  call.check(run_interruptible(db, [&](const StopToken* stop) {
+    return sim::simulate(in.params, excitation, result, stop);
+  }));
 }
 
 void mbs_simulate_rows(Call& call, TableResult& out) {
@@ -139,7 +143,9 @@ void mbs_frf_rows(Call& call, TableResult& out) {
   }
   const Vec f = Vec::LinSpaced(n, f_min, f_max);
   Eigen::VectorXcd frf;
-  call.check(sim::track_frf(params, response, f, frf));
+  call.check(run_interruptible(call.db(), [&](const StopToken* stop) {
+    return sim::track_frf(params, response, f, frf, stop);
+  }));
   for (Eigen::Index k = 0; k < n; ++k) out.add_row({f[k], std::abs(frf[k]), std::arg(frf[k])});
 }
 

@@ -26,6 +26,24 @@ void report_progress(const Call& call, sqlite3* db, long long request_id, long l
 
 bool interrupted(sqlite3* db) { return sqlite3_exec(db, "SELECT 1", nullptr, nullptr, nullptr) == SQLITE_INTERRUPT; }
 
+std::function<bool()> interrupt_poll(sqlite3* db, StopToken& token) {
+  return [db, &token] {
+    if (!interrupted(db)) return false;
+    token.request_stop();
+    return true;
+  };
+}
+
+Status run_interruptible(sqlite3* db, const std::function<Status(const StopToken*)>& f) {
+  StopToken token;
+  Status status = Status::Ok();
+  const bool complete = calib::parallel_for_each(
+      1, 1, [&](size_t) { status = calib::status_catching([&] { return f(&token); }); }, [](size_t) {},
+      interrupt_poll(db, token));
+  if (!complete || token.stop_requested()) return Status::Error(kInterruptedMessage);
+  return status;
+}
+
 double unix_now() {
   return static_cast<double>(std::chrono::duration_cast<std::chrono::microseconds>(
                                  std::chrono::system_clock::now().time_since_epoch()).count()) / 1e6;

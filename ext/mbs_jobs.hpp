@@ -11,6 +11,8 @@
 
 #include "core/calib/parallel_for_each.hpp"
 #include "core/sim/sim_params.hpp"
+#include "core/status.hpp"
+#include "core/stop_token.hpp"
 #include "ext/sql_function.hpp"
 
 namespace railcm::ext {
@@ -39,10 +41,23 @@ bool crossing_has_geometry(const Call& call, sqlite3* db, const std::string& cro
 // UPDATE mbs_requests SET done, total, updated_at (no transaction of its own; no-op for id <= 0).
 void report_progress(const Call& call, sqlite3* db, long long request_id, long long done, long long total);
 
-// True when sqlite3_interrupt was called on db while our statement runs.
+// True when sqlite3_interrupt was called on db while our statement runs. It runs a statement
+// on db: call it on the connection's own thread only (never from a pool thread).
 bool interrupted(sqlite3* db);
 
-// parallel_for_each: core/calib/parallel_for_each.hpp.
+// parallel_for_each: core/calib/parallel_for_each.hpp. Its stop poll runs on the calling (the
+// connection's) thread every 50 ms at most while the pool works: interrupt_poll(db, token) is
+// that poll, true once sqlite3_interrupt was called on db, and then it also sets `token`,
+// which the running simulations poll at every time step (they end with "interrupted").
+std::function<bool()> interrupt_poll(sqlite3* db, StopToken& token);
+
+// Runs f (a simulation or FRF sweep given the token) on one pool thread while this thread
+// watches db for sqlite3_interrupt; returns f's Status, or "interrupted" once interrupted.
+// f must not use db.
+Status run_interruptible(sqlite3* db, const std::function<Status(const StopToken*)>& f);
+
+// The ceiling of the `threads` option of mbs_reference and mbs_calibrate.
+inline constexpr double kMaxThreads = 64;
 
 // Threads to use: `requested` (0: all cores), at most 64 and at most n.
 unsigned worker_threads(long long requested, size_t n);

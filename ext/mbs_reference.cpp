@@ -27,6 +27,8 @@
 namespace railcm::ext {
 namespace {
 
+constexpr double kMaxReferenceWheels = 1000;  // the `wheels` option's ceiling
+
 struct ReferenceOptions {
   std::string parameter_set = "both";  // 'nominal', 'calibrated' or 'both'
   std::string wheel;                   // one wheel only
@@ -57,10 +59,12 @@ std::string text_of(const JsonMember& m, const Call& call) {
   call.fail("options_json: \"" + m.key + "\" must be a string");
 }
 
-long long count_of(const JsonMember& m, const Call& call) {
+// A whole number from 0 to `ceiling` (docs/functions.md, mbs_reference's options).
+long long count_of(const JsonMember& m, const Call& call, double ceiling) {
   const auto* d = std::get_if<double>(&m.value);
-  if (!d || *d < 0 || *d != std::floor(*d) || *d > 1e6) {
-    call.fail("options_json: \"" + m.key + "\" must be a whole number >= 0");
+  if (!d || *d < 0 || *d != std::floor(*d) || *d > ceiling) {
+    call.fail("options_json: \"" + m.key + "\" must be a whole number from 0 to " + fmt_num(ceiling) + ", found " +
+              (d ? fmt_num(*d) : std::string("a non-number")));
   }
   return static_cast<long long>(*d);
 }
@@ -80,9 +84,9 @@ ReferenceOptions parse_options(const Call& call, std::string_view text) {
     } else if (m.key == "wheel") {
       o.wheel = text_of(m, call);
     } else if (m.key == "wheels") {
-      o.wheels = count_of(m, call);
+      o.wheels = count_of(m, call, kMaxReferenceWheels);
     } else if (m.key == "threads") {
-      o.threads = count_of(m, call);
+      o.threads = count_of(m, call, kMaxThreads);
     } else if (m.key == "force") {
       o.force = truthy(m, call);
     } else if (m.key == "excitation") {
@@ -317,11 +321,14 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
                   "?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24)");
   long long computed = 0, failed = 0;
   std::string first_error;
+  // An interrupt seen by the poll (on this thread, every 50 ms at most) sets the token, which
+  // ends the running simulations within a time step; a run stopped so is not written.
+  StopToken stop;
   auto work = [&](size_t i) {
     Run& run = runs[todo[i]];
     const Status s = calib::status_catching([&] {
       sim::SimResult result;
-      Status simulated = sim::simulate(run.params, run.excitation, result);
+      Status simulated = sim::simulate(run.params, run.excitation, result, &stop);
       if (simulated.ok()) simulated = calib::window_summary(run.params, result, calib::kWindowHalfLength, run.summary);
       run.unconverged_steps = result.unconverged_steps;
       run.seconds = result.seconds;
@@ -331,6 +338,7 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
   };
   auto finished = [&](size_t i) {
     const Run& run = runs[todo[i]];
+    if (stop.stop_requested()) return;  // an unfinished run (its error is "interrupted")
     if (!run.error.empty()) {
       ++failed;
       if (first_error.empty()) first_error = run.wheel_id + " (" + run.parameter_set + "): " + run.error;
@@ -365,11 +373,11 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
   bool complete = false;
   try {
     complete = calib::parallel_for_each(todo.size(), worker_threads(o.threads, todo.size()), work, finished,
-                                 [&] { return interrupted(db); });
+                                        interrupt_poll(db, stop));
   } catch (const SqlError&) {
     if (!interrupted(db)) throw;  // an interrupt may also surface as a failed write
   }
-  if (!complete) {
+  if (!complete || stop.stop_requested()) {
     call.fail("interrupted after " + std::to_string(computed) + " of " + std::to_string(todo.size()) +
               " runs to compute; those are committed, and the next call resumes");
   }

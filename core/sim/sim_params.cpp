@@ -61,8 +61,9 @@ const NumberField kNumberFields[] = {
     {"primary_stiffness", RAILCM_FIELD(vehicle.primary_stiffness), "N/m", 0, 1e9, false, false, false},
     {"primary_damping", RAILCM_FIELD(vehicle.primary_damping), "N s/m", 0, 1e7, true, false, false},
     {"max_dofs", RAILCM_FIELD(limits.max_dofs), "", 1, 1e7, true, true, false},
-    {"max_steps", RAILCM_FIELD(limits.max_steps), "", 1, 1e9, true, true, false},
-    {"max_seconds", RAILCM_FIELD(limits.max_seconds), "s", 0, 1e6, false, false, false},
+    // Ceilings (docs/simulator.md, "Run limits"): kMaxStepsCeiling, kMaxSecondsCeiling.
+    {"max_steps", RAILCM_FIELD(limits.max_steps), "", 1, kMaxStepsCeiling, true, true, false},
+    {"max_seconds", RAILCM_FIELD(limits.max_seconds), "s", 0, kMaxSecondsCeiling, false, false, false},
 };
 
 struct IntField {

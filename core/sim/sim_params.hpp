@@ -34,6 +34,13 @@ struct VehicleParams {
   // load: (2 axle_load - 2 wheelset_mass - bogie_mass) * g.
 };
 
+// Ceilings of the run limits (set_param and validate refuse a limit above them; why these
+// values: docs/simulator.md, "Run limits"). 1e7 steps is 3x the 3e6 of the slowest run the
+// other ranges make sensible (30 m of travel at 1 m/s with a 1e-5 s step) and about 4.4 GB of
+// histories with 37 sleepers; an hour is the most one simulation of a request may hold a worker.
+inline constexpr double kMaxStepsCeiling = 1e7;
+inline constexpr double kMaxSecondsCeiling = 3600;
+
 // Run limits: a run over any of them stops with an error instead of hanging its caller.
 struct SimLimits {
   double max_dofs = 60000;

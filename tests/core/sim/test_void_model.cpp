@@ -48,7 +48,7 @@ TEST(VoidModel, StaticStartMatchesAnIndependentActiveSetSolve) {
   p.distance = 8;
   // Put the voids under the leading wheelset's start position.
   p.void_center = p.sensor_position - p.distance / 2 + p.vehicle.axle_spacing / 2;
-  p.limits.max_steps = 1e9;
+  p.limits.max_steps = kMaxStepsCeiling;  // the most allowed (the run needs far fewer)
   SimResult r;
   p.speed = 40;
   ASSERT_TRUE(simulate(p, r).ok());
