@@ -1,17 +1,26 @@
 // mbs_process_requests([max_requests]): works through mbs_requests in request_id order. A
-// request is claimed (status 'running', worker_pid) in its own transaction, run by
+// request is claimed (status 'running', worker_pid, worker_started, worker_boot) in its own
+// write transaction (BEGIN IMMEDIATE: two workers never claim the same row), run by
 // run_reference / run_calibration with its progress written to the row as it goes, then marked
 // 'done' with the result or 'failed' with the reason; a failure does not stop the others. A
 // request left 'running' by a process that no longer exists (a killed worker) is resumed: the
-// procedures skip what was committed. An interrupt puts the current request back to 'pending'.
-// SQLITE_DIRECTONLY.
+// procedures skip what was committed. The claiming process is named by its pid, its start time
+// (field 22 of /proc/PID/stat) and the boot id, so that a pid given to an unrelated process does
+// not keep a dead worker's claim alive (docs/database.md, "Simulation requests"). A request is
+// not claimed while another worker runs one for the same crossing: requests on one crossing run
+// in request_id order and never compute the same run twice. An interrupt leaves the current
+// request resumable. SQLITE_DIRECTONLY.
 #include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <fstream>
 #include <mutex>
+#include <new>
 #include <set>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "ext/functions.hpp"
 #include "ext/mbs_jobs.hpp"
@@ -24,10 +33,86 @@ namespace {
 std::mutex active_mutex;
 std::set<long long> active_requests;
 
-bool process_alive(long long pid) {
-  if (pid <= 0) return false;
-  if (pid == static_cast<long long>(getpid())) return true;
-  return kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+// A process as /proc/PID/stat shows it.
+struct ProcStat {
+  bool exists = false;
+  char state = '?';
+  long long started = -1;  // field 22, clock ticks after boot
+};
+
+ProcStat proc_stat(long long pid) {
+  ProcStat st;
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!in || !std::getline(in, line)) return st;
+  // "pid (comm) state ppid ...": comm may hold spaces and parentheses; it ends at the last ')'.
+  const size_t close = line.rfind(')');
+  if (close == std::string::npos) return st;
+  std::istringstream fields(line.substr(close + 1));
+  std::string field;
+  for (int k = 3; k <= 22 && fields >> field; ++k) {
+    if (k == 3) st.state = field.empty() ? '?' : field[0];
+    if (k == 22) {
+      try {
+        st.started = std::stoll(field);
+      } catch (const std::exception&) {
+        st.started = -1;
+      }
+    }
+  }
+  st.exists = true;
+  return st;
+}
+
+bool have_procfs() {
+  static const bool have = proc_stat(static_cast<long long>(getpid())).exists;
+  return have;
+}
+
+long long own_start_time() {
+  static const long long started = proc_stat(static_cast<long long>(getpid())).started;
+  return started;
+}
+
+const std::string& boot_id() {
+  static const std::string id = [] {
+    std::ifstream in("/proc/sys/kernel/random/boot_id");
+    std::string text;
+    std::getline(in, text);
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    return text;
+  }();
+  return id;
+}
+
+// The claim of a 'running' request, as stored.
+struct Claim {
+  long long pid = 0;
+  long long started = -1;  // -1: not stored (a claim from before migration 10)
+  std::string boot;
+};
+
+bool same_boot(const Claim& c) { return c.boot.empty() || boot_id().empty() || c.boot == boot_id(); }
+
+// True when the claim is this process's (judged by pid alone without a stored start time).
+bool claim_is_ours(const Claim& c) {
+  if (c.pid != static_cast<long long>(getpid()) || !same_boot(c)) return false;
+  return c.started < 0 || own_start_time() < 0 || c.started == own_start_time();
+}
+
+// True while the claiming process lives: same boot, a process with that pid that is not a
+// zombie and that started when the claim says. Without procfs, kill(pid, 0) by pid alone.
+bool claim_alive(const Claim& c) {
+  if (c.pid <= 0 || !same_boot(c)) return false;
+  if (!have_procfs()) return kill(static_cast<pid_t>(c.pid), 0) == 0 || errno == EPERM;
+  const ProcStat st = proc_stat(c.pid);
+  if (!st.exists || st.state == 'Z' || st.state == 'X') return false;
+  return c.started < 0 || st.started < 0 || st.started == c.started;
+}
+
+std::string column_text(sqlite3_stmt* s, int i) {
+  const unsigned char* t = sqlite3_column_text(s, i);
+  return t ? reinterpret_cast<const char*>(t) : "";
 }
 
 struct Claimed {
@@ -35,41 +120,60 @@ struct Claimed {
   std::string kind, crossing_id, options;
 };
 
-// The next request to work on: the oldest pending one, or one whose worker is gone.
+// The next request to work on: the oldest pending one, or one whose worker is gone, unless a
+// live worker runs a request for the same crossing (the next request of that crossing waits
+// for it). Claimed in one write transaction: BEGIN IMMEDIATE serialises the claims of workers.
 Claimed claim_next(const Call& call, sqlite3* db) {
   Claimed c;
   Transaction txn(call, db);
   {
     Statement q(call, db,
-                "SELECT request_id, kind, crossing_id, coalesce(options, '{}'), status, worker_pid FROM mbs_requests "
-                "WHERE status IN ('pending', 'running') ORDER BY request_id");
+                "SELECT request_id, kind, crossing_id, coalesce(options, '{}'), status, worker_pid, worker_started, "
+                "worker_boot FROM mbs_requests WHERE status IN ('pending', 'running') ORDER BY request_id");
+    std::set<std::string> busy;  // crossings a live worker (or another connection of ours) works on
+    std::vector<Claimed> candidates;
     while (q.step()) {
       sqlite3_stmt* s = q.get();
-      const long long id = sqlite3_column_int64(s, 0);
-      const std::string status = reinterpret_cast<const char*>(sqlite3_column_text(s, 4));
-      if (status == "running") {
-        const long long pid = sqlite3_column_int64(s, 5);
-        if (pid == static_cast<long long>(getpid())) {
+      Claimed r;
+      r.id = sqlite3_column_int64(s, 0);
+      r.kind = column_text(s, 1);
+      r.crossing_id = column_text(s, 2);
+      r.options = column_text(s, 3);
+      if (column_text(s, 4) == "running") {
+        Claim claim;
+        claim.pid = sqlite3_column_int64(s, 5);
+        if (sqlite3_column_type(s, 6) != SQLITE_NULL) claim.started = sqlite3_column_int64(s, 6);
+        claim.boot = column_text(s, 7);
+        bool taken = false;
+        if (claim_is_ours(claim)) {
           std::lock_guard<std::mutex> lock(active_mutex);
-          if (active_requests.count(id)) continue;  // another connection of ours works on it
-        } else if (process_alive(pid)) {
+          taken = active_requests.count(r.id) > 0;  // another connection of ours works on it
+        } else {
+          taken = claim_alive(claim);
+        }
+        if (taken) {
+          busy.insert(r.crossing_id);
           continue;
         }
       }
-      c.id = id;
-      c.kind = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
-      c.crossing_id = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
-      c.options = reinterpret_cast<const char*>(sqlite3_column_text(s, 3));
+      candidates.push_back(std::move(r));
+    }
+    for (Claimed& r : candidates) {
+      if (busy.count(r.crossing_id)) continue;
+      c = std::move(r);
       break;
     }
   }
   if (c.id > 0) {
     Statement u(call, db,
-                "UPDATE mbs_requests SET status = 'running', worker_pid = ?2, attempts = attempts + 1, error = NULL, "
-                "started_at = coalesce(started_at, ?3), updated_at = ?3 WHERE request_id = ?1");
+                "UPDATE mbs_requests SET status = 'running', worker_pid = ?2, worker_started = ?4, worker_boot = ?5, "
+                "attempts = attempts + 1, error = NULL, started_at = coalesce(started_at, ?3), updated_at = ?3 "
+                "WHERE request_id = ?1");
     sqlite3_bind_int64(u.get(), 1, c.id);
     sqlite3_bind_int64(u.get(), 2, static_cast<long long>(getpid()));
     sqlite3_bind_double(u.get(), 3, unix_now());
+    if (own_start_time() >= 0) sqlite3_bind_int64(u.get(), 4, own_start_time());
+    if (!boot_id().empty()) sqlite3_bind_text(u.get(), 5, boot_id().c_str(), -1, SQLITE_TRANSIENT);
     u.step();
     std::lock_guard<std::mutex> lock(active_mutex);
     active_requests.insert(c.id);
@@ -83,7 +187,8 @@ void finish(const Call& call, sqlite3* db, long long id, const char* status, con
   Transaction txn(call, db);
   Statement u(call, db,
               "UPDATE mbs_requests SET status = ?2, result = ?3, error = ?4, finished_at = ?5, updated_at = ?5, "
-              "worker_pid = CASE WHEN ?2 = 'pending' THEN NULL ELSE worker_pid END WHERE request_id = ?1");
+              "worker_pid = CASE WHEN ?2 = 'pending' THEN NULL ELSE worker_pid END, "
+              "worker_started = CASE WHEN ?2 = 'pending' THEN NULL ELSE worker_started END WHERE request_id = ?1");
   sqlite3_bind_int64(u.get(), 1, id);
   sqlite3_bind_text(u.get(), 2, status, -1, SQLITE_STATIC);
   if (!result.empty()) sqlite3_bind_text(u.get(), 3, result.c_str(), -1, SQLITE_TRANSIENT);
@@ -133,6 +238,13 @@ void mbs_process_requests(Call& call) {
                   "); it resumes with the next call");
       }
       finish(call, db, c.id, "failed", "", e.what());
+      ++failed;
+    } catch (const std::exception& e) {
+      // Not an SQL error (std::bad_alloc from a huge request, say): this request fails, the
+      // others go on.
+      const bool out_of_memory = dynamic_cast<const std::bad_alloc*>(&e) != nullptr;
+      finish(call, db, c.id, "failed", "",
+             "mbs_process_requests: internal error: " + std::string(out_of_memory ? "out of memory" : e.what()));
       ++failed;
     }
   }
