@@ -372,7 +372,17 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
   };
   bool complete = false;
   try {
-    complete = calib::parallel_for_each(todo.size(), worker_threads(o.threads, todo.size()), work, finished,
+    // A failed write (an interrupt surfacing there, say) stops the running simulations too:
+    // parallel_for_each joins them before the error propagates.
+    auto finished_or_stop = [&](size_t i) {
+      try {
+        finished(i);
+      } catch (...) {
+        stop.request_stop();
+        throw;
+      }
+    };
+    complete = calib::parallel_for_each(todo.size(), worker_threads(o.threads, todo.size()), work, finished_or_stop,
                                         interrupt_poll(db, stop));
   } catch (const SqlError&) {
     if (!interrupted(db)) throw;  // an interrupt may also surface as a failed write

@@ -78,7 +78,10 @@ bool parallel_for_each(size_t n, unsigned threads, const std::function<void(size
       bool idle = false;
       {
         std::unique_lock<std::mutex> lock(mutex);
-        ready.wait_for(lock, std::chrono::milliseconds(50), [&] { return !completed.empty(); });
+        // Woken by a finished item and by the last worker leaving (else the end of the items
+        // would wait out the 50 ms, once per call: a calibration makes hundreds of calls).
+        ready.wait_for(lock, std::chrono::milliseconds(50),
+                       [&] { return !completed.empty() || (running == 0 && (next.load() >= n || stopping.load())); });
         if (!completed.empty()) {
           item = completed.front();
           completed.pop_front();
