@@ -14,7 +14,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <new>
 #include <set>
@@ -64,6 +66,26 @@ ProcStat proc_stat(long long pid) {
   return st;
 }
 
+// Unix time of the process start: btime of /proc/stat plus starttime ticks; NaN if unknown.
+double process_start_unix(const ProcStat& st) {
+  static const double boot = [] {
+    std::ifstream in("/proc/stat");
+    std::string key;
+    double value = NAN;
+    while (in >> key) {
+      if (key == "btime") {
+        in >> value;
+        break;
+      }
+      in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+    }
+    return value;
+  }();
+  const long ticks = sysconf(_SC_CLK_TCK);
+  if (st.started < 0 || ticks <= 0 || !std::isfinite(boot)) return NAN;
+  return boot + static_cast<double>(st.started) / static_cast<double>(ticks);
+}
+
 bool have_procfs() {
   static const bool have = proc_stat(static_cast<long long>(getpid())).exists;
   return have;
@@ -90,6 +112,7 @@ struct Claim {
   long long pid = 0;
   long long started = -1;  // -1: not stored (a claim from before migration 10)
   std::string boot;
+  double updated_at = NAN;  // Unix s of the claim's last write (the claimer was alive then)
 };
 
 bool same_boot(const Claim& c) { return c.boot.empty() || boot_id().empty() || c.boot == boot_id(); }
@@ -107,7 +130,11 @@ bool claim_alive(const Claim& c) {
   if (!have_procfs()) return kill(static_cast<pid_t>(c.pid), 0) == 0 || errno == EPERM;
   const ProcStat st = proc_stat(c.pid);
   if (!st.exists || st.state == 'Z' || st.state == 'X') return false;
-  return c.started < 0 || st.started < 0 || st.started == c.started;
+  if (c.started >= 0 && st.started >= 0) return st.started == c.started;
+  // A claim without a start time (before migration 10): a process that started after the
+  // claim's last write cannot have made it (2 s for btime's whole seconds and the tick).
+  const double start = process_start_unix(st);
+  return !(std::isfinite(start) && std::isfinite(c.updated_at) && start > c.updated_at + 2);
 }
 
 std::string column_text(sqlite3_stmt* s, int i) {
@@ -129,7 +156,7 @@ Claimed claim_next(const Call& call, sqlite3* db) {
   {
     Statement q(call, db,
                 "SELECT request_id, kind, crossing_id, coalesce(options, '{}'), status, worker_pid, worker_started, "
-                "worker_boot FROM mbs_requests WHERE status IN ('pending', 'running') ORDER BY request_id");
+                "worker_boot, updated_at FROM mbs_requests WHERE status IN ('pending', 'running') ORDER BY request_id");
     std::set<std::string> busy;  // crossings a live worker (or another connection of ours) works on
     std::vector<Claimed> candidates;
     while (q.step()) {
@@ -144,6 +171,7 @@ Claimed claim_next(const Call& call, sqlite3* db) {
         claim.pid = sqlite3_column_int64(s, 5);
         if (sqlite3_column_type(s, 6) != SQLITE_NULL) claim.started = sqlite3_column_int64(s, 6);
         claim.boot = column_text(s, 7);
+        if (sqlite3_column_type(s, 8) != SQLITE_NULL) claim.updated_at = sqlite3_column_double(s, 8);
         bool taken = false;
         if (claim_is_ours(claim)) {
           std::lock_guard<std::mutex> lock(active_mutex);

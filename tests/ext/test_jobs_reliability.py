@@ -18,9 +18,11 @@ import unittest
 from railcm_test_util import EXT, SOURCE_DIR
 from test_reference import WORKER, connect, make_db, options
 
-# One run of a few seconds (35,000 time steps at 20 m/s, 2.4 s in Release; the default run has
+# One run of several seconds (70,000 time steps at 10 m/s, 5 s in Release; the default run has
 # 4,500) that stays cheap per step: the reference runs' 14 m of travel, coarse rail elements.
-LONG = {"wheel": "S1002", "time_step": 2e-5, "element_length": 0.3, "speed": 20, "threads": 1}
+# Long enough that finishing the run after the interrupt (what the code did before the stop
+# token) misses the 1.5 s and 2 s bounds below by seconds.
+LONG = {"wheel": "S1002", "time_step": 2e-5, "element_length": 0.3, "speed": 10, "threads": 1}
 # The columns of a stored run that do not depend on when or how fast it was computed.
 RUN_COLUMNS = ("crossing_id, wheel_id, parameter_set, q_max, peak_u, peak_v, peak_a, c_u, c_v, c_a, dip_angle, "
                "transition, steps, dofs, unconverged_steps, input_hash, params_json")
@@ -154,18 +156,32 @@ class JobsTest(unittest.TestCase):
         # lives; the same process's next call resumes it.
         status, attempts, pid = self.conn.execute("SELECT status, attempts, worker_pid FROM mbs_requests").fetchone()
         self.assertEqual((status, attempts, pid), ("running", 1, os.getpid()))
-        self.assertEqual(json.loads(self.conn.execute("SELECT mbs_process_requests()").fetchone()[0]),
-                         {"processed": 1, "done": 1, "failed": 0})
+        # The resumed call and an uninterrupted call on another database, side by side (one
+        # core each; a connection is used on the thread that made it).
+        clean_db = os.path.join(self.tmp, "clean.db")
+        make_db(clean_db).close()
+
+        def uninterrupted():
+            clean = connect(clean_db)
+            clean.execute("SELECT mbs_reference('SG 21A', ?)", (json.dumps(LONG),)).fetchall()
+            clean.close()
+
+        thread = threading.Thread(target=uninterrupted)
+        thread.start()
+        try:
+            resumed = self.conn.execute("SELECT mbs_process_requests()").fetchone()[0]
+        finally:
+            thread.join(timeout=300)
+        self.assertFalse(thread.is_alive())
+        self.assertEqual(json.loads(resumed), {"processed": 1, "done": 1, "failed": 0})
         status, attempts, done, total, result = self.conn.execute(
             "SELECT status, attempts, done, total, result FROM mbs_requests").fetchone()
         self.assertEqual((status, attempts, done, total), ("done", 2, 1, 1))
         self.assertEqual((json.loads(result)["computed"], json.loads(result)["skipped"]), (1, 0))
-        # The run equals an uninterrupted call's on another database.
-        clean = make_db(os.path.join(self.tmp, "clean.db"))
-        self.addCleanup(clean.close)
-        clean.execute("SELECT mbs_reference('SG 21A', ?)", (json.dumps(LONG),)).fetchall()
+        # The run equals the uninterrupted call's.
+        clean = self.reader(clean_db)
         self.assertEqual(stored_runs(self.conn), stored_runs(clean))
-        self.assertEqual(stored_runs(clean)[0][12], 35000)
+        self.assertEqual(stored_runs(clean)[0][12], 70000)
 
     # ---- SIGTERM to the worker ----
 
@@ -232,6 +248,21 @@ class JobsTest(unittest.TestCase):
         self.assertEqual(worker_started, proc_start_time(os.getpid()))
         self.assertIsNone(sleeper.poll(), "the unrelated process is left alone")
 
+    def test_a_claim_from_before_migration_10_is_judged_by_its_last_write(self):
+        sleeper = subprocess.Popen(["sleep", "60"])
+        self.children.append(sleeper)
+        # No start time stored; the claim's last write a minute before the process started: the
+        # pid was reused, the request resumed. A claim written after it started is left alone.
+        self.conn.executemany(
+            "INSERT INTO mbs_requests (kind, crossing_id, options, status, worker_pid, updated_at, attempts) "
+            "VALUES ('reference', ?, ?, 'running', ?, ?, 1)",
+            [("SG 21A", options(wheel="S1002"), sleeper.pid, time.time()),
+             ("SG 21B", options(wheel="S1002"), sleeper.pid, time.time() - 60)])
+        self.assertEqual(json.loads(self.conn.execute("SELECT mbs_process_requests()").fetchone()[0]),
+                         {"processed": 1, "done": 1, "failed": 0})
+        self.assertEqual(self.conn.execute("SELECT status, attempts FROM mbs_requests ORDER BY request_id").fetchall(),
+                         [("running", 1), ("done", 2)])
+
     def test_a_claim_from_another_boot_is_resumed(self):
         self.conn.execute("INSERT INTO mbs_requests (kind, crossing_id, options, status, worker_pid, worker_started, "
                           "worker_boot, attempts) VALUES ('reference', 'SG 21A', ?, 'running', ?, ?, "
@@ -244,7 +275,9 @@ class JobsTest(unittest.TestCase):
 
     def test_two_workers_run_each_request_and_each_run_once_and_store_what_one_worker_stores(self):
         requests = [("reference", c, options(wheels=3, threads=1)) for c in ("SG 21A", "SG 21B", "HO 21B", "HO 22A")]
-        requests.insert(2, ("reference", "SG 21A", options(wheels=3, threads=1)))  # the same again: all skipped
+        # The same again, next in the queue: the second worker must not start it beside the first
+        # (it would compute the same three runs); run after it, all three are skipped.
+        requests.insert(1, ("reference", "SG 21A", options(wheels=3, threads=1)))
         requests.append(("reference", "NOPE", None))  # fails, once
         single_db = os.path.join(self.tmp, "single.db")
         single = make_db(single_db)
@@ -276,7 +309,7 @@ class JobsTest(unittest.TestCase):
         self.assertEqual([r[4] for r in got], [1] * len(requests), "a request was claimed twice")
         self.assertEqual([r[1] for r in got], ["done"] * (len(requests) - 1) + ["failed"])
         self.assertEqual(sum(r[6]["computed"] for r in got if r[6]), 12, "a run was computed twice")
-        self.assertEqual(got[2][6]["skipped"], 3)
+        self.assertEqual(got[1][6]["skipped"], 3)
         self.assertEqual(pids, {a.pid, b.pid}, "both workers took requests")
         self.assertEqual(stored_runs(self.conn), stored_runs(single))
         self.assertEqual(len(stored_runs(self.conn)), 12)
