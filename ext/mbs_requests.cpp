@@ -86,15 +86,11 @@ double process_start_unix(const ProcStat& st) {
   return boot + static_cast<double>(st.started) / static_cast<double>(ticks);
 }
 
-bool have_procfs() {
-  static const bool have = proc_stat(static_cast<long long>(getpid())).exists;
-  return have;
-}
+// Read afresh at each use, not cached: a process forked after loading the extension is
+// another process with its own pid and start time.
+bool have_procfs() { return proc_stat(static_cast<long long>(getpid())).exists; }
 
-long long own_start_time() {
-  static const long long started = proc_stat(static_cast<long long>(getpid())).started;
-  return started;
-}
+long long own_start_time() { return proc_stat(static_cast<long long>(getpid())).started; }
 
 const std::string& boot_id() {
   static const std::string id = [] {
