@@ -22,7 +22,14 @@ from test_reference import WORKER, connect, make_db, options
 # 4,500) that stays cheap per step: the reference runs' 14 m of travel, coarse rail elements.
 # Long enough that finishing the run after the interrupt (what the code did before the stop
 # token) misses the 1.5 s and 2 s bounds below by seconds.
-LONG = {"wheel": "S1002", "time_step": 2e-5, "element_length": 0.3, "speed": 10, "threads": 1}
+# Under the sanitizers a step costs about 5 times more: a quarter of the steps (17,500 at 40 m/s)
+# is still a run of several seconds.
+SANITIZED = "asan" in os.environ.get("LD_PRELOAD", "")
+LONG = {"wheel": "S1002", "time_step": 2e-5, "element_length": 0.3, "speed": 40 if SANITIZED else 10, "threads": 1}
+LONG_STEPS = 17500 if SANITIZED else 70000
+# mbs_summary is only interrupted, never run to its end: twice as many steps again.
+LONGER = dict(LONG, speed=LONG["speed"] / 2)
+del LONGER["wheel"], LONGER["threads"]
 # The columns of a stored run that do not depend on when or how fast it was computed.
 RUN_COLUMNS = ("crossing_id, wheel_id, parameter_set, q_max, peak_u, peak_v, peak_a, c_u, c_v, c_a, dip_angle, "
                "transition, steps, dofs, unconverged_steps, input_hash, params_json")
@@ -129,10 +136,9 @@ class JobsTest(unittest.TestCase):
         return fired
 
     def test_interrupt_ends_a_long_mbs_summary_within_a_second(self):
-        params = {k: v for k, v in LONG.items() if k not in ("wheel", "threads")}
         fired = self.interrupt_after(0.5)
         with self.assertRaises(sqlite3.OperationalError) as e:
-            self.conn.execute("SELECT mbs_summary(?)", (json.dumps(params),)).fetchall()
+            self.conn.execute("SELECT mbs_summary(?)", (json.dumps(LONGER),)).fetchall()
         returned = time.monotonic()
         self.assertEqual(len(fired), 1, "mbs_summary finished before the interrupt")
         self.assertLess(returned - fired[0], 1.5)
@@ -141,7 +147,7 @@ class JobsTest(unittest.TestCase):
     def test_interrupt_ends_a_long_simulation_within_a_second_and_the_rerun_equals_a_clean_run(self):
         self.conn.execute("INSERT INTO mbs_requests (kind, crossing_id, options) VALUES ('reference', 'SG 21A', ?)",
                           (json.dumps(LONG),))
-        fired = self.interrupt_after(0.5)
+        fired = self.interrupt_after(0.3)
         start = time.monotonic()
         with self.assertRaises(sqlite3.OperationalError) as e:
             self.conn.execute("SELECT mbs_process_requests()").fetchall()
@@ -181,7 +187,12 @@ class JobsTest(unittest.TestCase):
         # The run equals the uninterrupted call's.
         clean = self.reader(clean_db)
         self.assertEqual(stored_runs(self.conn), stored_runs(clean))
-        self.assertEqual(stored_runs(clean)[0][12], 70000)
+        self.assertEqual(stored_runs(clean)[0][12], LONG_STEPS)
+        # And the interrupted call took a fraction of the run (finishing the run after the
+        # interrupt would take about all of it, on any machine).
+        run_seconds = clean.execute("SELECT run_seconds FROM mbs_runs").fetchone()[0]
+        self.assertLess(returned - start, 0.5 * run_seconds,
+                        "interrupted call %.2f s, uninterrupted run %.2f s" % (returned - start, run_seconds))
 
     # ---- SIGTERM to the worker ----
 
@@ -194,7 +205,7 @@ class JobsTest(unittest.TestCase):
         wait_until(lambda: reader.execute("SELECT status FROM mbs_requests WHERE request_id = 2").fetchone()[0] ==
                    "running" or proc.poll() is not None, 120, "the second request to start")
         self.assertIsNone(proc.poll(), "the worker ended before the long request")
-        time.sleep(0.5)
+        time.sleep(0.2)
         committed = reader.execute("SELECT " + RUN_COLUMNS + ", computed_at FROM mbs_runs").fetchall()
         first = reader.execute("SELECT status, result FROM mbs_requests WHERE request_id = 1").fetchone()
         self.assertEqual((len(committed), first[0]), (1, "done"))
@@ -224,6 +235,11 @@ class JobsTest(unittest.TestCase):
                               ).fetchall()
         self.assertEqual(len(runs), 2)
         self.assertEqual(runs[0], committed[0], "the committed run changed")
+        # The worker ended in a fraction of the run it cut into (finishing that run would take
+        # about all of it, on any machine).
+        run_seconds = reader.execute("SELECT run_seconds FROM mbs_runs WHERE crossing_id = 'SG 21A'").fetchone()[0]
+        self.assertLess(ended, 0.5 * run_seconds, "ended %.2f s after SIGTERM, the run takes %.2f s" % (
+            ended, run_seconds))
 
     # ---- stale claims ----
 
@@ -274,10 +290,10 @@ class JobsTest(unittest.TestCase):
     # ---- two workers ----
 
     def test_two_workers_run_each_request_and_each_run_once_and_store_what_one_worker_stores(self):
-        requests = [("reference", c, options(wheels=3, threads=1)) for c in ("SG 21A", "SG 21B", "HO 21B", "HO 22A")]
+        requests = [("reference", c, options(wheels=2, threads=1)) for c in ("SG 21A", "SG 21B", "HO 21B", "HO 22A")]
         # The same again, next in the queue: the second worker must not start it beside the first
-        # (it would compute the same three runs); run after it, all three are skipped.
-        requests.insert(1, ("reference", "SG 21A", options(wheels=3, threads=1)))
+        # (it would compute the same two runs); run after it, both are skipped.
+        requests.insert(1, ("reference", "SG 21A", options(wheels=2, threads=1)))
         requests.append(("reference", "NOPE", None))  # fails, once
         single_db = os.path.join(self.tmp, "single.db")
         single = make_db(single_db)
@@ -308,11 +324,11 @@ class JobsTest(unittest.TestCase):
         self.assertEqual(got, want)
         self.assertEqual([r[4] for r in got], [1] * len(requests), "a request was claimed twice")
         self.assertEqual([r[1] for r in got], ["done"] * (len(requests) - 1) + ["failed"])
-        self.assertEqual(sum(r[6]["computed"] for r in got if r[6]), 12, "a run was computed twice")
-        self.assertEqual(got[1][6]["skipped"], 3)
+        self.assertEqual(sum(r[6]["computed"] for r in got if r[6]), 8, "a run was computed twice")
+        self.assertEqual(got[1][6]["skipped"], 2)
         self.assertEqual(pids, {a.pid, b.pid}, "both workers took requests")
         self.assertEqual(stored_runs(self.conn), stored_runs(single))
-        self.assertEqual(len(stored_runs(self.conn)), 12)
+        self.assertEqual(len(stored_runs(self.conn)), 8)
 
 
 if __name__ == "__main__":
