@@ -153,6 +153,39 @@ def sigkill_when(proc, reader, count_sql, at_least, poll=0.005):
     proc.communicate()
 
 
+def holds_write_lock(pid, shm):
+    """True when process pid holds the WAL write lock of the database whose -shm file is shm
+    (SQLite's unix VFS: a POSIX lock on byte 120 of the -shm file, /proc/locks)."""
+    try:
+        inode = os.stat(shm).st_ino
+    except FileNotFoundError:
+        return False
+    with open("/proc/locks") as f:
+        for line in f:
+            fields = line.split()
+            # "1: POSIX  ADVISORY  WRITE 1234 08:01:5678 120 120"
+            if len(fields) >= 8 and fields[1] == "POSIX" and fields[3] == "WRITE" and fields[4] == str(pid):
+                if int(fields[5].split(":")[2]) == inode and int(fields[6]) <= 120 <= int(
+                        fields[7] if fields[7] != "EOF" else 1 << 62):
+                    return True
+    return False
+
+
+def stop_and_kill(proc, shm):
+    """SIGSTOPs proc, tells whether it held the write lock, then SIGKILLs it."""
+    os.kill(proc.pid, signal.SIGSTOP)
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline:
+        with open("/proc/%d/stat" % proc.pid) as f:
+            if f.read().rsplit(")", 1)[1].split()[0] in ("T", "t", "Z"):
+                break
+        time.sleep(0.001)
+    inside = holds_write_lock(proc.pid, shm)
+    proc.kill()
+    proc.communicate(timeout=60)
+    return inside
+
+
 # ---- fuzz runs in a child process (test_bad_input.py, test_geo_fuzz.py) ----
 
 def classify_sql_error(name, message):

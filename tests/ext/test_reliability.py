@@ -19,6 +19,8 @@ refresh can stop it, stall it, make it repeat work or change what it computes.
   result equals an uninterrupted one.
 - SIGKILL at seeded random moments over the whole of an ingest, likewise: the rerun's passages
   equal an uninterrupted import's.
+- SIGKILL at seeded random moments over the worker's processing of two reference requests,
+  likewise: the resumed runs and requests equal an uninterrupted worker's.
 - Two refreshes at once: both succeed, no passage is computed twice (their `done` add up to the
   passages), and the result equals one refresh's.
 """
@@ -35,7 +37,7 @@ import unittest
 
 import numpy as np
 
-from railcm_test_util import BUILD_DIR, CROSSINGS_CSV, EXT, SOURCE_DIR, synth_passages
+from railcm_test_util import BUILD_DIR, CROSSINGS_CSV, EXT, SOURCE_DIR, holds_write_lock, stop_and_kill, synth_passages
 
 SCHEMA = os.path.join(SOURCE_DIR, "sql", "schema.sql")
 INGEST = os.path.join(SOURCE_DIR, "scripts", "railcm-ingest")
@@ -71,39 +73,6 @@ def results(db):
 def drop_limit_triggers(conn):
     for (name,) in conn.execute("SELECT name FROM sqlite_schema WHERE name LIKE 'passage_limits%'").fetchall():
         conn.execute('DROP TRIGGER "%s"' % name)
-
-
-def holds_write_lock(pid, shm):
-    """True when process pid holds the WAL write lock of the database whose -shm file is shm
-    (SQLite's unix VFS: a POSIX lock on byte 120 of the -shm file, /proc/locks)."""
-    try:
-        inode = os.stat(shm).st_ino
-    except FileNotFoundError:
-        return False
-    with open("/proc/locks") as f:
-        for line in f:
-            fields = line.split()
-            # "1: POSIX  ADVISORY  WRITE 1234 08:01:5678 120 120"
-            if len(fields) >= 8 and fields[1] == "POSIX" and fields[3] == "WRITE" and fields[4] == str(pid):
-                if int(fields[5].split(":")[2]) == inode and int(fields[6]) <= 120 <= int(
-                        fields[7] if fields[7] != "EOF" else 1 << 62):
-                    return True
-    return False
-
-
-def stop_and_kill(proc, shm):
-    """SIGSTOPs proc, tells whether it held the write lock, then SIGKILLs it."""
-    os.kill(proc.pid, signal.SIGSTOP)
-    deadline = time.monotonic() + 5
-    while time.monotonic() < deadline:
-        with open("/proc/%d/stat" % proc.pid) as f:
-            if f.read().rsplit(")", 1)[1].split()[0] in ("T", "t", "Z"):
-                break
-        time.sleep(0.001)
-    inside = holds_write_lock(proc.pid, shm)
-    proc.kill()
-    proc.communicate(timeout=60)
-    return inside
 
 
 class ReliabilityTest(unittest.TestCase):
@@ -449,6 +418,67 @@ class ReliabilityTest(unittest.TestCase):
         self.assertEqual(stored(db), expected)
         self.assertGreater(kills, 3)
         print("\n  ingest SIGKILLs: %d, %d of them inside a write transaction (ingest %.2f s)" % (kills, inside, duration))
+
+    def test_killed_worker_at_random_moments_resumes_to_the_same_runs(self):
+        from test_reference import WORKER, make_db, options
+
+        def queue(name):
+            db = os.path.join(self.tmp, name)
+            for suffix in ("", "-wal", "-shm"):
+                if os.path.exists(db + suffix):
+                    os.remove(db + suffix)
+            conn = make_db(db)
+            conn.executemany("INSERT INTO mbs_requests (kind, crossing_id, options) VALUES ('reference', ?, ?)",
+                             [(c, options(wheels=3, threads=2)) for c in ("SG 21A", "HO 22A")])
+            conn.close()
+            return db
+
+        def worker(db):
+            return subprocess.Popen([WORKER, db, "--extension", EXT, "--once"], stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE)
+
+        def stored(db):
+            conn = sqlite3.connect(db)
+            out = (conn.execute("SELECT crossing_id, wheel_id, parameter_set, q_max, peak_u, peak_v, peak_a, c_u, c_v, "
+                                "c_a, input_hash FROM mbs_runs ORDER BY crossing_id, wheel_id, parameter_set").fetchall(),
+                   conn.execute("SELECT request_id, status, done, total FROM mbs_requests ORDER BY request_id").fetchall())
+            conn.close()
+            return out
+
+        whole = queue("worker-whole.db")
+        start = time.monotonic()
+        proc = worker(whole)
+        proc.communicate(timeout=600)
+        duration = time.monotonic() - start
+        self.assertEqual(proc.returncode, 0)
+        expected = stored(whole)
+        self.assertEqual(len(expected[0]), 6)
+        db = queue("worker-killed.db")
+        rng = random.Random(2512)
+        kills = inside = 0
+        for attempt in range(8):
+            proc = worker(db)
+            if attempt % 2 == 0:
+                time.sleep(rng.uniform(0.0, duration))
+            else:
+                deadline = time.monotonic() + 10
+                while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(proc.pid, db + "-shm"):
+                    time.sleep(0.0002)
+            if proc.poll() is not None:
+                proc.communicate()
+                continue
+            inside += stop_and_kill(proc, db + "-shm")
+            kills += 1
+        proc = worker(db)
+        proc.communicate(timeout=600)
+        self.assertEqual(proc.returncode, 0)
+        check = sqlite3.connect(db)
+        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        check.close()
+        self.assertEqual(stored(db), expected)
+        self.assertGreater(kills, 2)
+        print("\n  worker SIGKILLs: %d, %d of them inside a write transaction (requests %.2f s)"
+              % (kills, inside, duration))
 
     def test_two_refreshes_at_once_split_nothing_twice(self):
         rounds = []
