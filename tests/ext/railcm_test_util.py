@@ -5,6 +5,7 @@ RAILCM_BUILD_DIR (holds railcm-synth). Without them the defaults point at /work/
 """
 import csv
 import os
+import random
 import shutil
 import signal
 import sqlite3
@@ -184,6 +185,29 @@ def stop_and_kill(proc, shm):
     proc.kill()
     proc.communicate(timeout=60)
     return inside
+
+
+def kill_at_seeded_moments(start, shm, seed, attempts, longest):
+    """Starts a process with start() `attempts` times and SIGKILLs each run: the even ones at a
+    moment drawn (seeded) from [0, longest()) s after its start, the odd ones the moment it holds
+    the write lock of the database whose -shm file is shm (waiting at most 10 s). A run that ends
+    by itself first is left to end. Returns (kills, kills made inside a write transaction)."""
+    rng = random.Random(seed)
+    kills = inside = 0
+    for attempt in range(attempts):
+        proc = start()
+        if attempt % 2 == 0:
+            time.sleep(rng.uniform(0.0, longest()))
+        else:
+            deadline = time.monotonic() + 10
+            while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(proc.pid, shm):
+                time.sleep(0.0002)
+        if proc.poll() is not None:
+            proc.communicate()
+            continue
+        inside += stop_and_kill(proc, shm)
+        kills += 1
+    return kills, inside
 
 
 # ---- fuzz runs in a child process (test_bad_input.py, test_geo_fuzz.py) ----

@@ -19,15 +19,13 @@ the full calibration). Heavy (a few hundred simulations): skipped under the sani
 slow label would."""
 import json
 import os
-import random
 import shutil
 import sqlite3
 import subprocess
 import tempfile
-import time
 import unittest
 
-from railcm_test_util import EXT, SOURCE_DIR, holds_write_lock, sigkill_when, stop_and_kill, connect as util_connect
+from railcm_test_util import EXT, SOURCE_DIR, kill_at_seeded_moments, sigkill_when, connect as util_connect
 
 MAKE = os.path.join(SOURCE_DIR, "fixtures", "calib", "make-calib-db")
 WORKER = os.path.join(SOURCE_DIR, "scripts", "railcm-worker")
@@ -156,23 +154,10 @@ class CalibrationTest(unittest.TestCase):
         self.assertEqual(reader.execute("SELECT count(*) FROM calibrations").fetchone()[0], 0)
         # Then killed again at seeded moments, every other one while it holds the write lock
         # (an evaluation being committed).
-        rng = random.Random(6)
-        kills = inside = 0
-        for attempt in range(4):
-            proc = subprocess.Popen(["/usr/bin/python3", WORKER, self.kill_db, "--once"], env=env,
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-            if attempt % 2 == 0:
-                time.sleep(rng.uniform(0.3, 3.0))
-            else:
-                deadline = time.monotonic() + 10
-                while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(
-                        proc.pid, self.kill_db + "-shm"):
-                    time.sleep(0.0002)
-            if proc.poll() is not None:
-                proc.communicate()
-                break
-            inside += stop_and_kill(proc, self.kill_db + "-shm")
-            kills += 1
+        kills, inside = kill_at_seeded_moments(
+            lambda: subprocess.Popen(["/usr/bin/python3", WORKER, self.kill_db, "--once"], env=env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE),
+            self.kill_db + "-shm", 6, 4, lambda: 3.0)
         print("\n  calibration SIGKILLs: %d at seeded moments after the first, %d inside a write transaction"
               % (kills, inside))
         proc = subprocess.Popen(["/usr/bin/python3", WORKER, self.kill_db, "--once"], env=env,
@@ -180,7 +165,8 @@ class CalibrationTest(unittest.TestCase):
         out, err = proc.communicate(timeout=900)
         self.assertEqual(proc.returncode, 0, err)
         status, attempts, result = reader.execute("SELECT status, attempts, result FROM mbs_requests").fetchone()
-        self.assertEqual((status, attempts), ("done", 2 + kills))
+        self.assertEqual(status, "done")
+        self.assertTrue(2 <= attempts <= 2 + kills, (attempts, kills))  # a kill before its claim claims nothing
         self.assertGreaterEqual(json.loads(result)["resumed_evaluations"], kept)
         # Exactly the uninterrupted calibration: the search replayed the same evaluations.
         columns = ("voided_sleepers, void_depth, ballast_stiffness, ballast_damping, pad_stiffness, pad_damping, "

@@ -26,9 +26,7 @@ refresh can stop it, stall it, make it repeat work or change what it computes.
 """
 import json
 import os
-import random
 import shutil
-import signal
 import sqlite3
 import subprocess
 import tempfile
@@ -37,7 +35,7 @@ import unittest
 
 import numpy as np
 
-from railcm_test_util import BUILD_DIR, CROSSINGS_CSV, EXT, SOURCE_DIR, holds_write_lock, stop_and_kill, synth_passages
+from railcm_test_util import BUILD_DIR, CROSSINGS_CSV, EXT, SOURCE_DIR, kill_at_seeded_moments, synth_passages
 
 SCHEMA = os.path.join(SOURCE_DIR, "sql", "schema.sql")
 INGEST = os.path.join(SOURCE_DIR, "scripts", "railcm-ingest")
@@ -322,27 +320,17 @@ class ReliabilityTest(unittest.TestCase):
         probe = shell(self.copy("timing.db"), "SELECT cm_refresh(2)")
         self.assertEqual(probe.returncode, 0, probe.stderr)
         duration = time.monotonic() - start
-        rng = random.Random(20261225)
-        kills = inside = 0
-        for attempt in range(12):
-            # A moment anywhere in what is left of the refresh (each run resumes with less).
+        def left():  # what is left of the refresh: each run resumes with less
             conn = sqlite3.connect(db)
-            left = conn.execute("SELECT count(*) FROM passages WHERE passage_id NOT IN "
-                                "(SELECT passage_id FROM passage_metrics)").fetchone()[0]
+            n = conn.execute("SELECT count(*) FROM passages WHERE passage_id NOT IN "
+                             "(SELECT passage_id FROM passage_metrics)").fetchone()[0]
             conn.close()
-            proc = subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3], "SELECT cm_refresh(2)"],
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-            if attempt % 2 == 0:
-                time.sleep(rng.uniform(0.0, duration * max(left, 1) / self.passages))
-            else:  # the moment it next holds the write lock (a batch being written), within 5 s
-                deadline = time.monotonic() + 5
-                while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(proc.pid, db + "-shm"):
-                    time.sleep(0.0002)
-            if proc.poll() is not None:
-                proc.communicate()
-                break
-            inside += stop_and_kill(proc, db + "-shm")
-            kills += 1
+            return duration * max(n, 1) / self.passages
+
+        kills, inside = kill_at_seeded_moments(
+            lambda: subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3], "SELECT cm_refresh(2)"],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE),
+            db + "-shm", 20261225, 12, left)
         done = shell(db, "SELECT cm_refresh(2)")
         self.assertEqual(done.returncode, 0, done.stderr)
         check = sqlite3.connect(db)
@@ -394,21 +382,7 @@ class ReliabilityTest(unittest.TestCase):
         expected = stored(whole)
         self.assertEqual(len(expected), len(rows))
         db = empty("ingest-killed.db")
-        rng = random.Random(1225)
-        kills = inside = 0
-        for attempt in range(10):
-            proc = ingest(db)
-            if attempt % 2 == 0:
-                time.sleep(rng.uniform(0.0, duration))
-            else:
-                deadline = time.monotonic() + 5
-                while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(proc.pid, db + "-shm"):
-                    time.sleep(0.0002)
-            if proc.poll() is not None:
-                proc.communicate()
-                continue
-            inside += stop_and_kill(proc, db + "-shm")
-            kills += 1
+        kills, inside = kill_at_seeded_moments(lambda: ingest(db), db + "-shm", 1225, 10, lambda: duration)
         proc = ingest(db)
         proc.communicate(timeout=300)
         self.assertEqual(proc.returncode, 0)
@@ -454,21 +428,7 @@ class ReliabilityTest(unittest.TestCase):
         expected = stored(whole)
         self.assertEqual(len(expected[0]), 6)
         db = queue("worker-killed.db")
-        rng = random.Random(2512)
-        kills = inside = 0
-        for attempt in range(8):
-            proc = worker(db)
-            if attempt % 2 == 0:
-                time.sleep(rng.uniform(0.0, duration))
-            else:
-                deadline = time.monotonic() + 10
-                while proc.poll() is None and time.monotonic() < deadline and not holds_write_lock(proc.pid, db + "-shm"):
-                    time.sleep(0.0002)
-            if proc.poll() is not None:
-                proc.communicate()
-                continue
-            inside += stop_and_kill(proc, db + "-shm")
-            kills += 1
+        kills, inside = kill_at_seeded_moments(lambda: worker(db), db + "-shm", 2512, 8, lambda: duration)
         proc = worker(db)
         proc.communicate(timeout=600)
         self.assertEqual(proc.returncode, 0)
