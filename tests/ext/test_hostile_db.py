@@ -28,6 +28,7 @@ import numpy as np
 
 from railcm_test_util import BUILD_DIR, EXT, SOURCE_DIR
 
+WORKER = os.path.join(SOURCE_DIR, "scripts", "railcm-worker")
 INGEST = os.path.join(SOURCE_DIR, "scripts", "railcm-ingest")
 REPORT = os.path.join(SOURCE_DIR, "scripts", "railcm-report")
 LOAD_GEOMETRY = os.path.join(SOURCE_DIR, "fixtures", "geometry", "load-geometry")
@@ -146,6 +147,52 @@ class HostileDbTest(unittest.TestCase):
                 self.assertFalse(os.path.exists(self.marker), label)
                 refused.append(label)
         print("load-geometry: planted triggers refused: %d of %d" % (len(refused), len(self.planted)))
+
+    def test_planted_trigger_does_not_run_in_the_worker(self):
+        refused = []
+        for label, expr, function in self.planted:
+            with self.subTest(label):
+                db = self.fresh_db("worker-" + label.replace("/", "-"),
+                                   "INSERT INTO mbs_requests (kind, crossing_id) VALUES ('reference', 'X 1');"
+                                   "CREATE TRIGGER planted AFTER UPDATE ON mbs_requests BEGIN INSERT INTO loot SELECT %s; "
+                                   "END;" % expr)
+                done = subprocess.run([WORKER, db, "--once"], capture_output=True, text=True, env=env(), timeout=120)
+                self.assertEqual(done.returncode, 1, done.stderr)
+                self.assertEqual(len(done.stderr.strip().splitlines()), 1, done.stderr)
+                self.refused(function, done.stderr)
+                self.assertEqual(self.loot_and_passages(db)[0], 0)
+                self.assertFalse(os.path.exists(self.marker), label)
+                refused.append(label)
+        print("railcm-worker: planted triggers refused: %d of %d" % (len(refused), len(self.planted)))
+
+    def test_planted_trigger_does_not_run_in_a_refresh(self):
+        """cm_refresh from the sqlite3 shell (which has readfile, writefile and edit) and from
+        Python: a trigger planted on passage_metrics may not run them."""
+        counts = {"sqlite3 shell": 0, "Python": 0}
+        for label, expr, function in self.planted:
+            with self.subTest(label):
+                sql = "CREATE TRIGGER planted AFTER INSERT ON passage_metrics BEGIN INSERT INTO loot SELECT %s; END;" % expr
+                db = self.fresh_db("refresh-" + label.replace("/", "-"), sql)
+                done = subprocess.run([INGEST, db, self.manifest], capture_output=True, text=True, env=env(), timeout=60)
+                self.assertEqual(done.returncode, 0, done.stderr)
+                shell = subprocess.run(["sqlite3", "-bail", db, ".load " + EXT[:-3], "SELECT cm_refresh()"],
+                                       capture_output=True, text=True, timeout=120)
+                self.assertNotEqual(shell.returncode, 0, shell.stdout)
+                self.refused(function, shell.stderr)
+                counts["sqlite3 shell"] += 1
+                conn = sqlite3.connect(db)
+                conn.enable_load_extension(True)
+                conn.load_extension(EXT)
+                conn.enable_load_extension(False)
+                with self.assertRaises(sqlite3.Error) as e:
+                    conn.execute("SELECT cm_refresh()").fetchall()
+                self.refused(function, str(e.exception))
+                counts["Python"] += 1
+                self.assertEqual(conn.execute("SELECT count(*) FROM loot").fetchone()[0], 0)
+                self.assertEqual(conn.execute("SELECT count(*) FROM passage_metrics").fetchone()[0], 0)
+                conn.close()
+                self.assertFalse(os.path.exists(self.marker), label)
+        print("cm_refresh: planted triggers refused: %s of %d" % (counts, len(self.planted)))
 
     def report(self, db):
         out = os.path.join(self.tmp, "report.html")

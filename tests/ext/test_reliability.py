@@ -139,6 +139,9 @@ class ReliabilityTest(unittest.TestCase):
         long_day = first_sg // 86400 * 86400
         conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, accel) VALUES (?, 'SG 21A', ?, ?)",
                      (first_bad + len(bad_times), first_sg + 1, too_long))
+        # The recording of 1e8 samples (400 MB): refused by its length, never read.
+        conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, accel) VALUES (?, 'SG 21A', ?, "
+                     "zeroblob(400000000))", (first_bad + len(bad_times) + 1, first_sg + 2))
         conn.commit()
         conn.close()
         start = time.monotonic()
@@ -146,8 +149,8 @@ class ReliabilityTest(unittest.TestCase):
         seconds = time.monotonic() - start
         self.assertEqual(done.returncode, 0, done.stderr)
         summary = json.loads(done.stdout)
-        self.assertEqual(summary["errors"], len(bad_times) + 1)
-        self.assertEqual(summary["done"], self.passages + len(bad_times) + 1)
+        self.assertEqual(summary["errors"], len(bad_times) + 2)
+        self.assertEqual(summary["done"], self.passages + len(bad_times) + 2)
         self.assertLess(seconds, 60)
         rows, daily, alerts, state = results(db)
         bad = [r for r in rows if r[0] >= first_bad]
@@ -155,18 +158,19 @@ class ReliabilityTest(unittest.TestCase):
             self.assertEqual(r[3], 128, r)
             self.assertTrue(r[-1].startswith("t_start = "), r)
             self.assertIn("milliseconds or microseconds", r[-1])
-        self.assertEqual(bad[-1][3], 128)
-        self.assertIn("above the maximum recording length of 4194304", bad[-1][-1])
+        for r, samples in zip(bad[-2:], (MAX_SAMPLES + 1, 100000000)):
+            self.assertEqual(r[3], 128)
+            self.assertEqual(r[-1], "accel holds %d samples, above the maximum recording length of 4194304" % samples)
         # The others are exactly a clean database's; no alert, rollup or alert day comes of the bad rows.
         self.assertEqual([r for r in rows if r[0] < first_bad], self.expected[0])
-        expected_daily = [d[:2] + (d[2] + 1,) + d[3:] if d[:2] == ("SG 21A", long_day) else d for d in self.expected[1]]
+        expected_daily = [d[:2] + (d[2] + 2,) + d[3:] if d[:2] == ("SG 21A", long_day) else d for d in self.expected[1]]
         self.assertNotEqual(expected_daily, self.expected[1])
         self.assertEqual(daily, expected_daily)
         self.assertEqual(alerts, self.expected[2])
         self.assertEqual(state, self.expected[3])
         again = shell(db, "SELECT cm_refresh()")
         self.assertEqual(json.loads(again.stdout)["done"], 0, again.stdout)
-        print("\n  bad rows: %d refused by the triggers, %d failed alone; refresh %.2f s"
+        print("\n  bad rows: %d refused by the triggers, %d failed alone (one a 1e8-sample recording); refresh %.2f s"
               % (len(bad_times) + 4, len(bad), seconds))
 
     @unittest.skipIf(SANITIZED, "AddressSanitizer cannot run under an address-space limit")
@@ -177,6 +181,10 @@ class ReliabilityTest(unittest.TestCase):
         longest = np.resize(signal_, MAX_SAMPLES).astype("<f4").tobytes()
         conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, accel) VALUES (1000000, 'SG 21A', ?, ?)",
                      (T0 + 7, longest))
+        # The 2.5e7-sample recording, which aborted the refresh inside FFTW under 2 GB.
+        drop_limit_triggers(conn)
+        conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, accel) VALUES (1000001, 'SG 21A', ?, "
+                     "zeroblob(100000000))", (T0 + 8,))
         conn.commit()
         conn.close()
         outcomes = []
@@ -189,10 +197,13 @@ class ReliabilityTest(unittest.TestCase):
             self.assertNotIn("ssertion", done.stderr)
             if done.returncode == 0:
                 summary = json.loads(done.stdout)
-                self.assertEqual(summary["done"], self.passages + 1)
+                self.assertEqual(summary["done"], self.passages + 2)
                 conn = sqlite3.connect(trial)
-                failed = conn.execute("SELECT error FROM passage_metrics WHERE flags = 128").fetchall()
-                computed = [r for r in conn.execute(RESULT_SQL).fetchall() if r[3] != 128 and r[0] != 1000000]
+                self.assertEqual(conn.execute("SELECT error FROM passage_metrics WHERE passage_id = 1000001").fetchone()[0],
+                                 "accel holds 25000000 samples, above the maximum recording length of 4194304")
+                failed = conn.execute("SELECT error FROM passage_metrics WHERE flags = 128 "
+                                      "AND passage_id <> 1000001").fetchall()
+                computed = [r for r in conn.execute(RESULT_SQL).fetchall() if r[3] != 128 and r[0] < 1000000]
                 conn.close()
                 for (error,) in failed:
                     self.assertRegex(error, r"^out of memory computing \d+ samples$")
@@ -260,6 +271,31 @@ class ReliabilityTest(unittest.TestCase):
                 conn.close()
             self.assertTrue(outcomes[-1].endswith("4096 MB: done"), outcomes)
         print("\n  memory limits: " + "; ".join(outcomes))
+
+    def test_file_readers_refuse_devices_fifos_directories_and_huge_files(self):
+        db = self.copy("readers.db")
+        fifo = os.path.join(self.tmp, "a.fifo")
+        if not os.path.exists(fifo):
+            os.mkfifo(fifo)
+        huge = os.path.join(self.tmp, "huge.xyz")
+        with open(huge, "wb") as f:  # sparse: 256 MiB + 1 byte, nothing written
+            f.truncate((256 << 20) + 1)
+        cases = [("/dev/zero", "a device"), (fifo, "a FIFO"), (self.tmp, "a directory"),
+                 (huge, "holds 268435457 bytes, more than the 268435456 it may")]
+        tried = 0
+        for path, reason in cases:
+            for call in ("geo_import_scan('X', 1559606400, '%s')" % path,
+                         "geo_import_wheel_csv('W', '%s')" % path):
+                start = time.monotonic()
+                done = shell(db, "SELECT " + call, timeout=60)
+                self.assertLess(time.monotonic() - start, 30)
+                self.assertNotEqual(done.returncode, 0, done.stdout)
+                if "wheel" in call and path == huge:
+                    reason = "holds 268435457 bytes, more than the 16777216 it may"
+                self.assertIn(reason, done.stderr, call)
+                self.assertRegex(done.stderr, r"geo_import_(scan|wheel_csv): ", call)
+                tried += 1
+        print("\n  file readers: %d devices, FIFOs, directories and huge files refused at once" % tried)
 
     def test_disk_full_then_resume(self):
         db = self.copy("full.db")
