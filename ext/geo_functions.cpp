@@ -269,16 +269,16 @@ void geo_fatigue_area(Call& call) {
 
 const std::vector<ScalarFunction>& geo_scalar_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"geo_load_wheel_set", guarded<geo_load_wheel_set>, 0, 0, kCostly},
-      {"geo_import_wheel_csv", guarded<geo_import_wheel_csv>, 2, 2, kCostly},
-      {"geo_store_nominal_crossing", guarded<geo_store_nominal_crossing>, 1, 2, kCostly},
-      {"geo_import_scan", guarded<geo_import_scan>, 3, 4, kCostly},
-      {"geo_wheel_z", guarded<geo_wheel_z>, 2, 2, kCostly},
-      {"geo_cone_angle", guarded<geo_cone_angle>, 1, 1, kCostly},
-      {"geo_transition", guarded<geo_transition>, 2, 3, kCostly},
-      {"geo_dip_angle", guarded<geo_dip_angle>, 2, 3, kCostly},
-      {"geo_height_difference", guarded<geo_height_difference>, 2, 4, kCostly},
-      {"geo_fatigue_area", guarded<geo_fatigue_area>, 1, 3, kCostly},
+      {"geo_load_wheel_set", guarded<geo_load_wheel_set>, 0, 0, kDirectOnly},
+      {"geo_import_wheel_csv", guarded<geo_import_wheel_csv>, 2, 2, kDirectOnly},
+      {"geo_store_nominal_crossing", guarded<geo_store_nominal_crossing>, 1, 2, kDirectOnly},
+      {"geo_import_scan", guarded<geo_import_scan>, 3, 4, kDirectOnly},
+      {"geo_wheel_z", guarded<geo_wheel_z>, 2, 2, kDirectOnly},
+      {"geo_cone_angle", guarded<geo_cone_angle>, 1, 1, kDirectOnly},
+      {"geo_transition", guarded<geo_transition>, 2, 3, kDirectOnly},
+      {"geo_dip_angle", guarded<geo_dip_angle>, 2, 3, kDirectOnly},
+      {"geo_height_difference", guarded<geo_height_difference>, 2, 4, kDirectOnly},
+      {"geo_fatigue_area", guarded<geo_fatigue_area>, 1, 3, kDirectOnly},
   };
   return table;
 }
@@ -286,7 +286,7 @@ const std::vector<ScalarFunction>& geo_scalar_functions() {
 const std::vector<TableFunction>& geo_table_functions() {
   static const std::vector<TableFunction> table = {
       {"geo_trajectory", "x REAL, z REAL, rail TEXT", {"crossing_id", "wheel_id", "direction"}, 2, geo_trajectory_rows,
-       kCostly},
+       kDirectOnly},
   };
   return table;
 }

@@ -536,7 +536,7 @@ void mbs_calibrate(Call& call) {
 
 const std::vector<ScalarFunction>& calibrate_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"mbs_calibrate", guarded<mbs_calibrate>, 1, 2, kCostly},
+      {"mbs_calibrate", guarded<mbs_calibrate>, 1, 2, kDirectOnly},
   };
   return table;
 }

@@ -153,7 +153,7 @@ void mbs_frf_rows(Call& call, TableResult& out) {
 
 const std::vector<ScalarFunction>& mbs_scalar_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"mbs_summary", guarded<mbs_summary>, 1, 1, kCostly},
+      {"mbs_summary", guarded<mbs_summary>, 1, 1, kDirectOnly},
   };
   return table;
 }
@@ -161,7 +161,7 @@ const std::vector<ScalarFunction>& mbs_scalar_functions() {
 const std::vector<TableFunction>& mbs_table_functions() {
   static const std::vector<TableFunction> table = {
       {"mbs_frf", "f REAL, magnitude REAL, phase REAL", {"params_json", "f_min", "f_max", "n", "response"}, 4,
-       mbs_frf_rows, kCostly},
+       mbs_frf_rows, kDirectOnly},
   };
   return table;
 }
@@ -170,7 +170,7 @@ const std::vector<TableFunction>& mbs_table_functions() {
 const std::vector<TableFunction>& mbs_db_table_functions() {
   static const std::vector<TableFunction> table = {
       {"mbs_simulate", "t REAL, x REAL, q1 REAL, q2 REAL, u REAL, v REAL, a REAL", {"params_json"}, 1,
-       mbs_simulate_rows, kCostly},
+       mbs_simulate_rows, kDirectOnly},
   };
   return table;
 }

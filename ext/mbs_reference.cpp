@@ -416,7 +416,7 @@ void mbs_reference(Call& call) {
 
 const std::vector<ScalarFunction>& reference_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"mbs_reference", guarded<mbs_reference>, 1, 2, kCostly},
+      {"mbs_reference", guarded<mbs_reference>, 1, 2, kDirectOnly},
   };
   return table;
 }

@@ -280,7 +280,7 @@ void mbs_process_requests(Call& call) {
 
 const std::vector<ScalarFunction>& request_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"mbs_process_requests", guarded<mbs_process_requests>, 0, 1, kCostly},
+      {"mbs_process_requests", guarded<mbs_process_requests>, 0, 1, kDirectOnly},
   };
   return table;
 }

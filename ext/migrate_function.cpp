@@ -35,7 +35,7 @@ void railcm_migrate(Call& call) {
 
 const std::vector<ScalarFunction>& migrate_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"railcm_migrate", guarded<railcm_migrate>, 0, 0, kCostly},
+      {"railcm_migrate", guarded<railcm_migrate>, 0, 0, kDirectOnly},
   };
   return table;
 }

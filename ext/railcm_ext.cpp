@@ -33,46 +33,52 @@ const std::vector<ScalarFunction>& core_functions() {
   return table;
 }
 
-int register_scalars(sqlite3* db, const std::vector<ScalarFunction>& table) {
+// A registration that failed: its code and the function's name, for the load error.
+struct Refusal {
+  int code = SQLITE_OK;
+  const char* name = nullptr;
+};
+
+Refusal register_scalars(sqlite3* db, const std::vector<ScalarFunction>& table) {
   for (const auto& f : table) {
     for (int n = f.min_args; n <= f.max_args; ++n) {
       const int rc = sqlite3_create_function_v2(db, f.name, n, f.flags, const_cast<char*>(f.name), f.fn, nullptr,
                                                 nullptr, nullptr);
-      if (rc != SQLITE_OK) return rc;
+      if (rc != SQLITE_OK) return {rc, f.name};
     }
   }
-  return SQLITE_OK;
+  return {};
 }
 
-int register_tables(sqlite3* db, const std::vector<TableFunction>& table) {
+Refusal register_tables(sqlite3* db, const std::vector<TableFunction>& table) {
   for (const auto& f : table) {
     const int rc = register_table_function(db, &f);
-    if (rc != SQLITE_OK) return rc;
+    if (rc != SQLITE_OK) return {rc, f.name};
   }
-  return SQLITE_OK;
+  return {};
 }
 
-int register_aggregates(sqlite3* db, const std::vector<AggregateFunction>& table) {
+Refusal register_aggregates(sqlite3* db, const std::vector<AggregateFunction>& table) {
   for (const auto& f : table) {
     const int rc = sqlite3_create_function_v2(db, f.name, f.n_args, f.flags, const_cast<char*>(f.name), nullptr,
                                               f.step, f.final, nullptr);
-    if (rc != SQLITE_OK) return rc;
+    if (rc != SQLITE_OK) return {rc, f.name};
   }
-  return SQLITE_OK;
+  return {};
 }
 
-int register_all(sqlite3* db) {
+Refusal register_all(sqlite3* db) {
   for (const auto* table : {&core_functions(), &ts_scalar_functions(), &cm_scalar_functions(), &migrate_functions(),
                             &refresh_functions(), &mbs_scalar_functions(),
                             &geo_scalar_functions()}) {
-    if (const int rc = register_scalars(db, *table); rc != SQLITE_OK) return rc;
+    if (const Refusal r = register_scalars(db, *table); r.code != SQLITE_OK) return r;
   }
   for (const auto* table : {&reference_functions(), &request_functions(), &calibrate_functions()}) {
-    if (const int rc = register_scalars(db, *table); rc != SQLITE_OK) return rc;
+    if (const Refusal r = register_scalars(db, *table); r.code != SQLITE_OK) return r;
   }
   for (const auto* table : {&ts_table_functions(), &cm_table_functions(), &mbs_table_functions(),
                             &mbs_db_table_functions(), &geo_table_functions()}) {
-    if (const int rc = register_tables(db, *table); rc != SQLITE_OK) return rc;
+    if (const Refusal r = register_tables(db, *table); r.code != SQLITE_OK) return r;
   }
   return register_aggregates(db, stats_aggregate_functions());
 }
@@ -83,12 +89,15 @@ int register_all(sqlite3* db) {
 extern "C" __attribute__((visibility("default"))) int sqlite3_railcm_init(sqlite3* db, char** error,
                                                                         const sqlite3_api_routines* api) {
   SQLITE_EXTENSION_INIT2(api);
-  int rc = SQLITE_ERROR;
+  railcm::ext::Refusal refusal;
   try {
-    rc = railcm::ext::register_all(db);
+    refusal = railcm::ext::register_all(db);
   } catch (...) {
-    rc = SQLITE_NOMEM;
+    refusal = {SQLITE_NOMEM, nullptr};
   }
-  if (rc != SQLITE_OK && error) *error = sqlite3_mprintf("railcm: registering functions failed (code %d)", rc);
-  return rc;
+  if (refusal.code != SQLITE_OK && error) {
+    *error = sqlite3_mprintf("railcm: registering %s failed: %s (code %d)", refusal.name ? refusal.name : "the functions",
+                             sqlite3_errstr(refusal.code), refusal.code);
+  }
+  return refusal.code;
 }

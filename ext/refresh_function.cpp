@@ -582,7 +582,7 @@ void cm_refresh(Call& call) {
 
 const std::vector<ScalarFunction>& refresh_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"cm_refresh", guarded<cm_refresh>, 0, 1, kCostly},
+      {"cm_refresh", guarded<cm_refresh>, 0, 1, kDirectOnly},
   };
   return table;
 }

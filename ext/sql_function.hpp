@@ -125,8 +125,10 @@ struct AggregateFunction {
   int flags;
 };
 
+// A pure function: computes from its arguments only, cheaply; callable from views and triggers.
 inline constexpr int kPure = SQLITE_UTF8 | SQLITE_DETERMINISTIC | SQLITE_INNOCUOUS;
-inline constexpr int kCostly = SQLITE_UTF8 | SQLITE_DIRECTONLY;
+// A function that writes, reads the database or runs for seconds: only from top-level SQL.
+inline constexpr int kDirectOnly = SQLITE_UTF8 | SQLITE_DIRECTONLY;
 
 // Decodes a little-endian float32 BLOB; the blob may be unaligned, so samples are copied.
 // Returns an empty string on success, else what was wrong ("length must be divisible by 4, found 7").

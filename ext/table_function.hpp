@@ -34,7 +34,7 @@ struct TableFunction {
   std::vector<const char*> arguments;  // hidden columns, in call order
   int min_args;           // the first min_args arguments are required
   void (*produce)(Call& call, TableResult& out);
-  int flags;              // kPure or kCostly (the latter becomes SQLITE_VTAB_DIRECTONLY)
+  int flags;              // kPure or kDirectOnly (the latter becomes SQLITE_VTAB_DIRECTONLY)
 };
 
 int register_table_function(sqlite3* db, const TableFunction* function);
