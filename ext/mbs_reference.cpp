@@ -122,14 +122,26 @@ std::string column_text(sqlite3_stmt* s, int i) {
 
 }  // namespace
 
-// The crossing's nominal parameters: its design, dominant speed, direction and sensor position.
+// The crossing's nominal parameters: its design's rail fastening (the simulator's fastening
+// class and the design row's pads), dominant speed, direction and sensor position. A crossing
+// without a design gets the simulator's defaults (a direct fastening).
 sim::SimParams crossing_nominal_params(const Call& call, sqlite3* db, const std::string& crossing_id) {
-  Statement q(call, db, "SELECT design, direction, sensor_offset, line_speed FROM crossings WHERE crossing_id = ?1");
+  Statement q(call, db,
+              "SELECT c.design, c.direction, c.sensor_offset, c.line_speed, d.fastening, d.pad_stiffness, d.pad_damping "
+              "FROM crossings AS c LEFT JOIN designs AS d ON d.design_id = c.design WHERE c.crossing_id = ?1");
   sqlite3_bind_text(q.get(), 1, crossing_id.c_str(), -1, SQLITE_TRANSIENT);
   if (!q.step()) call.fail("no crossing '" + crossing_id + "' in crossings");
   sim::SimParams p;
   sqlite3_stmt* s = q.get();
-  if (sqlite3_column_type(s, 0) != SQLITE_NULL) p.design = column_text(s, 0);
+  if (sqlite3_column_type(s, 0) != SQLITE_NULL) {
+    if (sqlite3_column_type(s, 4) == SQLITE_NULL) {
+      call.fail("crossing '" + crossing_id + "' names design '" + column_text(s, 0) + "', which designs lacks");
+    }
+    // The simulator's two fastening classes are those of the paper's two designs.
+    p.design = column_text(s, 4) == "resilient" ? "EV-60E" : "UIC60";
+    p.pad_stiffness = sqlite3_column_double(s, 5);
+    p.pad_damping = sqlite3_column_double(s, 6);
+  }
   if (sqlite3_column_type(s, 1) != SQLITE_NULL) p.move = column_text(s, 1);
   if (sqlite3_column_type(s, 2) != SQLITE_NULL) p.sensor_position = sqlite3_column_double(s, 2);
   if (sqlite3_column_type(s, 3) == SQLITE_NULL) {
