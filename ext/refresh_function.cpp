@@ -216,6 +216,7 @@ class PassageReader {
              fmt_num(kMaxSampleRate) + "] Hz";
     }
     const std::string type = reinterpret_cast<const char*>(sqlite3_column_text(r, 5));
+    if (type == "null") return "accel is NULL: the recording was dropped before it was computed";
     if (type != "blob") return "accel is " + type + ", not a BLOB of float32 samples";
     const long long bytes = sqlite3_column_int64(r, 6);
     if (bytes / 4 > kMaxRecordingSamples) {
@@ -530,14 +531,24 @@ void cm_refresh(Call& call) {
   });
   const auto start = std::chrono::steady_clock::now();
   std::vector<long long> todo;
+  long long without_recording = 0;  // computed by an older method, recording dropped: kept as they are
   {
     // Sorted here rather than by ORDER BY, which makes SQLite scan the table's rows (a page each,
     // for rows with an 8 s recording: 0.12 s for a year) instead of a covering index (0.006 s).
+    // A passage whose recording was dropped keeps the metrics it has: it cannot be computed
+    // again, by a newer method or any other (counted in the summary).
     Statement pending(call, db,
-                      "SELECT p.passage_id FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
+                      "SELECT p.passage_id, p.accel IS NULL AND m.passage_id IS NOT NULL "
+                      "FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
                       "WHERE m.passage_id IS NULL OR m.method_version < ?1");
     sqlite3_bind_int(pending.get(), 1, kMethodVersion);
-    while (pending.step()) todo.push_back(sqlite3_column_int64(pending.get(), 0));
+    while (pending.step()) {
+      if (sqlite3_column_int(pending.get(), 1)) {
+        ++without_recording;
+      } else {
+        todo.push_back(sqlite3_column_int64(pending.get(), 0));
+      }
+    }
     std::sort(todo.begin(), todo.end());
   }
   Totals totals;
@@ -572,9 +583,11 @@ void cm_refresh(Call& call) {
     json += (first_flag ? "\"" : ",\"") + name + "\":" + std::to_string(count);
     first_flag = false;
   }
-  char tail[128];
-  std::snprintf(tail, sizeof tail, "},\"alerts_opened\":%lld,\"alerts_closed\":%lld,\"seconds\":%.3f}",
-                alerts.opened, alerts.closed, seconds);
+  char tail[192];
+  std::snprintf(tail, sizeof tail,
+                "},\"skipped_without_recording\":%lld,\"alerts_opened\":%lld,\"alerts_closed\":%lld,"
+                "\"seconds\":%.3f}",
+                without_recording, alerts.opened, alerts.closed, seconds);
   call.result_text(json + tail);
 }
 

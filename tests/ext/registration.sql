@@ -35,6 +35,7 @@ INSERT INTO expected_function(name, type, narg) VALUES
 INSERT INTO expected_function VALUES
   ('railcm_migrate', 's', 0, 'direct'),
   ('cm_refresh', 's', 0, 'direct'), ('cm_refresh', 's', 1, 'direct'),
+  ('cm_retention', 's', 0, 'direct'), ('cm_retention', 's', 1, 'direct'),
   ('mbs_summary', 's', 1, 'direct'),
   ('mbs_reference', 's', 1, 'direct'), ('mbs_reference', 's', 2, 'direct'),
   ('mbs_process_requests', 's', 0, 'direct'), ('mbs_process_requests', 's', 1, 'direct'),
