@@ -179,7 +179,8 @@ int main(int argc, char** argv) {
   std::printf("bench_refresh_year: %ld passages of 8 s at 2 kHz (7-car X2, one UIC60 crossing, 160 km/h), "
               "%ld distinct recordings; %u hardware threads; load average %s\n",
               passages, pool_size, std::thread::hardware_concurrency(), load_average().c_str());
-  exec(db, "PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON; SELECT railcm_migrate();");
+  // As sql/schema.sql makes a database: incremental auto-vacuum, WAL, the migrations.
+  exec(db, "PRAGMA auto_vacuum = INCREMENTAL; PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON; SELECT railcm_migrate();");
   if (!reuse) {
     const auto start = std::chrono::steady_clock::now();
     std::vector<std::vector<float>> pool(static_cast<size_t>(pool_size));

@@ -294,7 +294,8 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   Statement pending(call, db,
                     "SELECT min(p.t_start) FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
                     "WHERE (m.passage_id IS NULL OR m.method_version < ?1) AND p." + in_range +
-                    " AND NOT (p.accel IS NULL AND m.passage_id IS NOT NULL)");  // dropped: stays as it is
+                    " AND NOT (m.passage_id IS NOT NULL AND (SELECT typeof(q.accel) = 'null' FROM passages AS q "
+                    "WHERE q.passage_id = p.passage_id))");  // dropped: stays as it is
   sqlite3_bind_int(pending.get(), 1, kMethodVersion);
   pending.step();
   const bool held_back = sqlite3_column_type(pending.get(), 0) != SQLITE_NULL;

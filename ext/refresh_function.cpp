@@ -537,8 +537,11 @@ void cm_refresh(Call& call) {
     // for rows with an 8 s recording: 0.12 s for a year) instead of a covering index (0.006 s).
     // A passage whose recording was dropped keeps the metrics it has: it cannot be computed
     // again, by a newer method or any other (counted in the summary).
+    // The recording is looked at only for a passage that has (older) metrics, by its rowid, so
+    // that the list still comes from a covering index and not from every row of the table.
     Statement pending(call, db,
-                      "SELECT p.passage_id, p.accel IS NULL AND m.passage_id IS NOT NULL "
+                      "SELECT p.passage_id, m.passage_id IS NOT NULL AND (SELECT typeof(q.accel) = 'null' "
+                      "FROM passages AS q WHERE q.passage_id = p.passage_id) "
                       "FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
                       "WHERE m.passage_id IS NULL OR m.method_version < ?1");
     sqlite3_bind_int(pending.get(), 1, kMethodVersion);
