@@ -3,6 +3,8 @@
 #include <cstring>
 
 #include "core/format.hpp"
+#include "core/io/delimited_text.hpp"
+#include "core/io/delimited_text_options.hpp"
 #include "core/io/sample_text.hpp"
 #include "core/signal/integrate.hpp"
 #include "core/signal/zero_phase.hpp"
@@ -30,16 +32,37 @@ void ts_from_json(Call& call) {
 
 void ts_to_json(Call& call) { call.result_text(format_json_array(call.signal(0, "signal"))); }
 
-void ts_from_csv(Call& call) {
-  int column = 0;
-  if (call.has(1)) {
-    const long long c = call.integer(1, "column");
-    if (c < 1 || c > 1000000) call.fail_arg(1, "column", "must be >= 1, found " + std::to_string(c));
-    column = static_cast<int>(c);
+// The second argument: a column number (INTEGER, as before options existed) or JSON options.
+DelimitedTextOptions csv_options(const Call& call, int i) {
+  DelimitedTextOptions options;
+  if (!call.has(i)) return options;
+  const int type = sqlite3_value_type(call.value(i));
+  if (type == SQLITE_TEXT) {
+    const Status parsed = parse_delimited_text_options(call.text(i, "options"), options);
+    if (!parsed.ok()) call.fail_arg(i, "column or options", "TEXT: " + parsed.message());
+    return options;
   }
-  Vec samples;
-  call.check(parse_csv_column(call.text(0, "csv"), column, samples));
-  call.result_signal(samples);
+  if (type == SQLITE_BLOB) {
+    call.fail_arg(i, "column or options", "must be a column number or TEXT of JSON options, found BLOB");
+  }
+  const long long c = call.integer(i, "column");
+  if (c < 1 || c > 1000000) call.fail_arg(i, "column", "must be >= 1, found " + std::to_string(c));
+  options.column = static_cast<int>(c);
+  return options;
+}
+
+void ts_from_csv(Call& call) {
+  DelimitedTextReading reading;
+  call.check(read_delimited_text(call.text(0, "csv"), csv_options(call, 1), reading));
+  call.result_signal(reading.samples);
+}
+
+void ts_csv_rate(Call& call) {
+  const DelimitedTextOptions options = csv_options(call, 1);
+  if (!options.time_column) call.fail_arg(1, "options", "must give \"time_column\": the rate comes from a time column");
+  DelimitedTextReading reading;
+  call.check(read_delimited_text(call.text(0, "csv"), options, reading));
+  call.result_double(reading.fs);
 }
 
 void ts_from_int16(Call& call) {
@@ -163,6 +186,7 @@ const std::vector<ScalarFunction>& ts_scalar_functions() {
       {"ts_from_json", guarded<ts_from_json>, 1, 1, kPure},
       {"ts_to_json", guarded<ts_to_json>, 1, 1, kPure},
       {"ts_from_csv", guarded<ts_from_csv>, 1, 2, kPure},
+      {"ts_csv_rate", guarded<ts_csv_rate>, 2, 2, kPure},
       {"ts_from_int16", guarded<ts_from_int16>, 2, 2, kPure},
       {"ts_len", guarded<ts_len>, 1, 1, kPure},
       {"ts_rms", guarded<ts_rms>, 1, 1, kPure},

@@ -21,16 +21,6 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-// A whole field as one finite number; a leading '+' is allowed as in most CSV writers.
-bool parse_number(std::string_view field, double& value) {
-  field = trim(field);
-  if (!field.empty() && field.front() == '+') field.remove_prefix(1);
-  if (field.empty()) return false;
-  const char* end = field.data() + field.size();
-  auto [ptr, ec] = std::from_chars(field.data(), end, value);
-  return ec == std::errc() && ptr == end && std::isfinite(value);
-}
-
 // The text for a message, shortened to about 40 bytes, never inside a UTF-8 character.
 std::string quoted(std::string_view s) {
   constexpr size_t kMax = 40;
@@ -39,18 +29,6 @@ std::string quoted(std::string_view s) {
   std::string out(s.substr(0, cut));
   if (cut < s.size()) out += "...";
   return "'" + out + "'";
-}
-
-std::vector<std::string_view> split_fields(std::string_view line) {
-  std::vector<std::string_view> fields;
-  size_t start = 0;
-  for (size_t i = 0; i <= line.size(); ++i) {
-    if (i == line.size() || line[i] == ',' || line[i] == ';' || line[i] == '\t') {
-      fields.push_back(line.substr(start, i - start));
-      start = i + 1;
-    }
-  }
-  return fields;
 }
 
 Status too_many_samples() {
@@ -99,54 +77,6 @@ std::string format_json_array(const Vec& samples) {
   }
   out += "]";
   return out;
-}
-
-Status parse_csv_column(std::string_view text, int column, Vec& samples) {
-  if (column < 0) return Status::Error("column = " + std::to_string(column) + " must be >= 1 (or 0 for the last column)");
-  std::vector<double> values;
-  size_t line_start = 0;
-  int line_number = 0;
-  int n_fields_expected = -1;
-  bool first_line = true;
-  while (line_start <= text.size()) {
-    size_t line_end = text.find('\n', line_start);
-    if (line_end == std::string_view::npos) line_end = text.size();
-    const std::string_view line = trim(text.substr(line_start, line_end - line_start));
-    ++line_number;
-    line_start = line_end + 1;
-    if (line.empty()) {
-      if (line_end == text.size()) break;
-      continue;
-    }
-    const auto fields = split_fields(line);
-    const int n_fields = static_cast<int>(fields.size());
-    const int index = column == 0 ? n_fields - 1 : column - 1;
-    if (index >= n_fields) {
-      return Status::Error("line " + std::to_string(line_number) + " has " + std::to_string(n_fields) +
-                           " fields, fewer than column " + std::to_string(column));
-    }
-    double value;
-    const bool numeric = parse_number(fields[index], value);
-    if (first_line && !numeric) {  // a header
-      first_line = false;
-      continue;
-    }
-    first_line = false;
-    if (!numeric) {
-      return Status::Error("line " + std::to_string(line_number) + ", column " + std::to_string(index + 1) +
-                           ": " + quoted(trim(fields[index])) + " is not a finite number");
-    }
-    if (n_fields_expected < 0) n_fields_expected = n_fields;
-    if (n_fields != n_fields_expected) {
-      return Status::Error("line " + std::to_string(line_number) + " has " + std::to_string(n_fields) +
-                           " fields where earlier lines have " + std::to_string(n_fields_expected));
-    }
-    if (values.size() == static_cast<size_t>(kMaxRecordingSamples)) return too_many_samples();
-    values.push_back(value);
-    if (line_end == text.size()) break;
-  }
-  samples = Eigen::Map<const Vec>(values.data(), static_cast<Eigen::Index>(values.size()));
-  return Status::Ok();
 }
 
 }  // namespace railcm

@@ -13,6 +13,7 @@ INSERT INTO expected_function(name, type, narg) VALUES
   ('ts_from_json', 's', 1),
   ('ts_to_json', 's', 1),
   ('ts_from_csv', 's', 1), ('ts_from_csv', 's', 2),
+  ('ts_csv_rate', 's', 2),
   ('ts_from_int16', 's', 2),
   ('ts_len', 's', 1),
   ('ts_rms', 's', 1),

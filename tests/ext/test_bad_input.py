@@ -21,6 +21,7 @@ FUNCTIONS = [
     ("ts_from_json", [("json", "json")], 1, "scalar"),
     ("ts_to_json", [("signal", "signal")], 1, "scalar"),
     ("ts_from_csv", [("csv", "csv"), ("column", "column")], 1, "scalar"),
+    ("ts_csv_rate", [("csv", "csv"), ("options", "csv_options")], 2, "scalar"),
     ("ts_from_int16", [("blob", "int16"), ("scale", "scale")], 2, "scalar"),
     ("ts_len", [("signal", "signal")], 1, "scalar"),
     ("ts_rms", [("signal", "signal")], 1, "scalar"),
@@ -88,7 +89,8 @@ def valid_values():
     p = valid_passage()
     rng = np.random.default_rng(0)
     return {
-        "json": "[1, 2, 3]", "csv": "t,a\n0,1\n1,2\n", "column": 2, "int16": b"\x01\x00\xff\x7f", "scale": 0.5,
+        "json": "[1, 2, 3]", "csv": "t,a\n0,1\n1,2\n", "column": 2, "csv_options": '{"time_column": 1}',
+        "int16": b"\x01\x00\xff\x7f", "scale": 0.5,
         "signal": f32(rng.standard_normal(4000)), "accel": p["accel"], "fs": FS, "t0": 1.0, "t1": 2.0,
         "fc": 100.0, "order": 4, "f_low": 10.0, "f_high": 100.0, "speed": p["true_speed"],
         "lambda1": 1.0, "lambda2": 0.2, "f_highpass": 0.5, "times": 1, "range_g": p["range_g"],
