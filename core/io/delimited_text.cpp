@@ -227,6 +227,9 @@ std::vector<float> time_resolution(const std::vector<TimeDigits>& digits) {
 struct Plan {
   char delimiter;
   char decimal;
+  // A file without text (no header, no time written as text): every field must be a number, so
+  // that a wrong delimiter cannot pass by leaving garbage in a column nobody reads.
+  bool numbers_only = false;
 };
 
 struct PassOutput {
@@ -293,6 +296,16 @@ class Pass {
       if (out.values.size() == static_cast<size_t>(kMaxRecordingSamples)) {
         return Status::TooLarge("holds more than " + std::to_string(kMaxRecordingSamples) +
                                 " samples, the maximum recording length");
+      }
+      if (plan_.numbers_only) {
+        for (int k = 0; k < n; ++k) {
+          const bool numeric = plan_.decimal ? looks_numeric(fields[k], plan_.decimal)
+                                             : looks_numeric(fields[k], '.') || looks_numeric(fields[k], ',');
+          if (k != index && k != time_index && !numeric) {
+            return Status::Error(line_text(number) + ", column " + std::to_string(k + 1) + ": " + quoted(fields[k]) +
+                                 " is not a number" + delimiter_note());
+          }
+        }
       }
       double value = 0;
       RAILCM_RETURN_IF_ERROR(number_field(fields[index], number, index, units == AccelUnits::kStandardGravity, value));
@@ -537,13 +550,14 @@ Status read_delimited_text(std::string_view text, const DelimitedTextOptions& op
   std::string_view first_line;
   long long first_number = 0;
   const bool any = lines.next(first_line, first_number);
-  Plan plan{options.delimiter, options.decimal};
+  const bool text_line = any && first_line.find_first_not_of(kNumericBytes) != std::string_view::npos;
+  const bool header_line = text_line || options.header == HeaderMode::kPresent;
+  Plan plan{options.delimiter, options.decimal, any && !header_line};
   bool comma_case = false;  // header-less, ',' the only separator, neither option given
-  if (!plan.delimiter && any) {
-    const bool text_line = first_line.find_first_not_of(kNumericBytes) != std::string_view::npos;
-    if (text_line || options.header == HeaderMode::kPresent) {
-      plan.delimiter = delimiter_of_text_line(first_line, options.decimal);
-    } else if (text.find(';') != std::string_view::npos) {
+  if (!plan.delimiter && header_line) {
+    plan.delimiter = delimiter_of_text_line(first_line, options.decimal);
+  } else if (!plan.delimiter && any) {
+    if (text.find(';') != std::string_view::npos) {
       plan.delimiter = ';';
     } else if (text.find('\t') != std::string_view::npos) {
       plan.delimiter = '\t';
@@ -560,7 +574,7 @@ Status read_delimited_text(std::string_view text, const DelimitedTextOptions& op
   Status status = Pass(text, options, plan).run(pass);
   if (comma_case && status.kind() != Status::Kind::kTooLarge) {
     PassOutput rival;
-    const bool rival_reads = Pass(text, options, Plan{' ', ','}).run(rival).ok();
+    const bool rival_reads = Pass(text, options, Plan{' ', ',', true}).run(rival).ok();
     // Both readings giving the same samples (and times) is no ambiguity.
     if (rival_reads && status.ok() && (rival.values != pass.values || rival.times != pass.times)) {
       return comma_ambiguity(text);
