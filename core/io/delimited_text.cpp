@@ -248,23 +248,39 @@ class Pass {
 
   Status run(PassOutput& out) {
     Lines lines(text_);
-    std::string_view line;
-    long long number = 0;
+    std::string_view line, header_line;
+    long long number = 0, header_number = 0;
     std::vector<std::string_view> fields;
     bool first = true;
     int expected_fields = -1;
     long long fields_line = 0;
     AccelUnits units = options_.units;
     TimeUnit time_unit_ = options_.time_unit;
+    const int time_index = options_.time_column - 1;
     while (lines.next(line, number)) {
       split(line, plan_.delimiter, fields);
       const int n = static_cast<int>(fields.size());
+      if (first) {
+        first = false;
+        const int index = options_.column == 0 ? n - 1 : std::min(options_.column, n) - 1;
+        if (is_header(fields[index])) {  // read once the data lines show the field count
+          out.header = true;
+          header_line = line;
+          header_number = number;
+          continue;
+        }
+      }
+      if (expected_fields >= 0 && n != expected_fields) {
+        return Status::Error(line_text(number) + " has " + std::to_string(n) + " fields where " +
+                             (out.header ? "the header (line " + std::to_string(fields_line) + ") has "
+                                         : std::string("earlier lines have ")) +
+                             std::to_string(expected_fields) + delimiter_note());
+      }
       const int index = options_.column == 0 ? n - 1 : options_.column - 1;
       if (index >= n) {
         return Status::Error(line_text(number) + " has " + std::to_string(n) + " fields, fewer than column " +
                              std::to_string(options_.column) + delimiter_note());
       }
-      const int time_index = options_.time_column - 1;
       if (time_index >= n) {
         return Status::Error(line_text(number) + " has " + std::to_string(n) + " fields, fewer than time_column " +
                              std::to_string(options_.time_column) + delimiter_note());
@@ -272,26 +288,16 @@ class Pass {
       if (time_index == index) {
         return Status::Error("time_column " + std::to_string(options_.time_column) + " is the samples' column");
       }
-      if (first) {
-        first = false;
-        if (is_header(fields[index])) {
-          out.header = true;
-          expected_fields = n;
-          fields_line = number;
-          RAILCM_RETURN_IF_ERROR(header_units(fields[index], number, units));
-          if (time_index >= 0) RAILCM_RETURN_IF_ERROR(header_time_unit(fields[time_index], number, time_unit_));
-          continue;
-        }
-      }
       if (expected_fields < 0) {
         expected_fields = n;
         fields_line = number;
-      }
-      if (n != expected_fields) {
-        return Status::Error(line_text(number) + " has " + std::to_string(n) + " fields where " +
-                             (out.header ? "the header (line " + std::to_string(fields_line) + ") has "
-                                         : std::string("earlier lines have ")) +
-                             std::to_string(expected_fields) + delimiter_note());
+        if (out.header) {
+          std::vector<std::string_view> names;
+          RAILCM_RETURN_IF_ERROR(header_fields(header_line, header_number, n, number, names));
+          fields_line = header_number;
+          RAILCM_RETURN_IF_ERROR(header_units(names[index], header_number, units));
+          if (time_index >= 0) RAILCM_RETURN_IF_ERROR(header_time_unit(names[time_index], header_number, time_unit_));
+        }
       }
       if (out.values.size() == static_cast<size_t>(kMaxRecordingSamples)) {
         return Status::TooLarge("holds more than " + std::to_string(kMaxRecordingSamples) +
@@ -330,6 +336,33 @@ class Pass {
     if (options_.header != HeaderMode::kAuto) return options_.header == HeaderMode::kPresent;
     if (plan_.decimal) return !looks_numeric(value_field, plan_.decimal);
     return !looks_numeric(value_field, '.') && !looks_numeric(value_field, ',');
+  }
+
+  // The header's names, as many as the first data line has fields. Between blank-separated
+  // columns a name may hold single blanks ("time [s]  accel [g]"): runs of two or more blanks
+  // (or a tab) then separate the names.
+  Status header_fields(std::string_view header, long long line, int n, long long data_line,
+                       std::vector<std::string_view>& names) const {
+    split(header, plan_.delimiter, names);
+    if (static_cast<int>(names.size()) != n && plan_.delimiter == ' ') {
+      names.clear();
+      size_t i = 0;
+      while (i < header.size()) {
+        size_t end = i;
+        while (end < header.size() && header[end] != '\t' &&
+               !(header[end] == ' ' && end + 1 < header.size() && is_blank(header[end + 1]))) {
+          ++end;
+        }
+        names.push_back(trim(header.substr(i, end - i)));
+        i = end;
+        while (i < header.size() && is_blank(header[i])) ++i;
+      }
+    }
+    if (static_cast<int>(names.size()) != n) {
+      return Status::Error(line_text(data_line) + " has " + std::to_string(n) + " fields where the header (line " +
+                           std::to_string(line) + ") has " + std::to_string(names.size()) + delimiter_note());
+    }
+    return Status::Ok();
   }
 
   Status header_units(std::string_view name, long long line, AccelUnits& units) const {
@@ -423,12 +456,13 @@ bool has_inner_blanks(std::string_view text) {
   return false;
 }
 
-// The delimiter a line with text (a header) shows: its field count fixes the layout.
-char delimiter_of_text_line(std::string_view line, char decimal) {
+// The delimiter a line with text (a header) shows: its field count fixes the layout. Blanks
+// are the delimiter only if the next line has blanks inside too ("accel [g]" over one column).
+char delimiter_of_text_line(std::string_view line, std::string_view next_line, char decimal) {
   if (line.find(';') != std::string_view::npos) return ';';
   if (line.find('\t') != std::string_view::npos) return '\t';
   if (decimal != ',' && line.find(',') != std::string_view::npos) return ',';
-  if (line.find(' ') != std::string_view::npos) return ' ';
+  if (line.find(' ') != std::string_view::npos && next_line.find_first_of(" \t") != std::string_view::npos) return ' ';
   return 0;
 }
 
@@ -555,7 +589,10 @@ Status read_delimited_text(std::string_view text, const DelimitedTextOptions& op
   Plan plan{options.delimiter, options.decimal, any && !header_line};
   bool comma_case = false;  // header-less, ',' the only separator, neither option given
   if (!plan.delimiter && header_line) {
-    plan.delimiter = delimiter_of_text_line(first_line, options.decimal);
+    std::string_view next_line;
+    long long next_number;
+    lines.next(next_line, next_number);
+    plan.delimiter = delimiter_of_text_line(first_line, next_line, options.decimal);
   } else if (!plan.delimiter && any) {
     if (text.find(';') != std::string_view::npos) {
       plan.delimiter = ';';
