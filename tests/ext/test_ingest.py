@@ -1,5 +1,7 @@
 """railcm-ingest: imports csv, f32 and i16 files from a manifest, reports bad files by name and
-line and skips them with nothing half-stored, and re-importing changes nothing. Refused, each
+line and skips them with nothing half-stored, and re-importing changes nothing. t_start as RFC
+3339 with an offset or Z, or in ms/us with t_start_unit; a decimal-comma tab file with a time
+column read through the manifest's layout columns, its rate checked against fs. Refused, each
 with its line and reason and nothing stored: times and rates that are not finite or outside
 railcm_limits(); paths outside the manifest's folder, directories, FIFOs, devices, empty files
 and header-only CSVs (without hanging). Missing database, manifest or extension: one line, exit
@@ -182,6 +184,58 @@ class IngestTest(unittest.TestCase):
         conn = sqlite3.connect(self.db)
         self.assertEqual(conn.execute("SELECT count(*), total(length(accel)) FROM passages").fetchone(), before)
         conn.close()
+
+    def test_start_times_rfc3339_and_stated_units(self):
+        """t_start as RFC 3339 with Z or an offset, or as ms/us with t_start_unit, gives Unix
+        seconds; a local time, an unknown unit and a unit on a text time are refused."""
+        good = [("2026-01-01T00:00:00Z", T0), ("2026-01-01T01:10:00+01:00", T0 + 600),
+                ("2026-01-01T00:20:00.500Z", T0 + 1200.5), ("20260101T003000Z", T0 + 1800),
+                ("1767228000000|ms", T0 + 2400), ("1767228600000000|us", T0 + 3000), ("1767229200|s", T0 + 3600)]
+        bad = [("2026-01-01T00:00:00", "is a local time without an offset"),
+               ("2026-01-01", "is a local time without an offset"),
+               ("yesterday", "is neither Unix seconds nor an RFC 3339 time"),
+               ("1767225600000|min", "column t_start_unit = min is not s, ms or us"),
+               ("2026-01-01T00:00:00Z|ms", "applies to a numeric t_start"),
+               ("1767225600|ms", "is outside [631152000, 4102444800) Unix s")]
+        rows = []
+        for value in [v for v, _ in good] + [v for v, _ in bad]:
+            t, _, unit = value.partition("|")
+            rows.append("good.f32,X 1,%s,%s,2000" % (t, unit))
+        self.write_manifest("times.csv", rows, header="file,crossing_id,t_start,t_start_unit,fs")
+        done = self.ingest("times.csv")
+        self.assertEqual(done.returncode, 1, done.stderr)
+        self.assertNotIn("Traceback", done.stderr)
+        for k, (value, needle) in enumerate(bad):
+            line = [l for l in done.stderr.splitlines() if "(manifest line %d): " % (len(good) + k + 2) in l]
+            self.assertEqual(len(line), 1, done.stderr)
+            self.assertIn(needle, line[0])
+        self.assertIn("%d rows: %d imported, 0 already present, %d refused" % (len(rows), len(good), len(bad)),
+                      done.stderr)
+        conn = sqlite3.connect(self.db)
+        stored = [r[0] for r in conn.execute("SELECT t_start FROM passages ORDER BY t_start")]
+        conn.close()
+        self.assertEqual(stored, [t for _, t in good])
+        print("start times: %d accepted, %d refused" % (len(good), len(bad)))
+
+    def test_csv_layout_columns_and_rate_check(self):
+        """A decimal-comma file with a time column through the manifest's columns: the samples
+        as written, and a manifest fs the times contradict is refused naming the lines."""
+        with open(os.path.join(self.tmp, "comma.txt"), "w") as f:
+            f.write("0\t1,5\n0,0005\t-2,25\n0,001\t0,125\n0,0015\t4\n")
+        rows = ["comma.txt,X 1,%d,2000,csv,tab,comma,1" % T0, "comma.txt,X 1,%d,1000,csv,tab,comma,1" % (T0 + 600),
+                "comma.txt,X 1,%d,2000,csv,tab,comma,3" % (T0 + 1200), "comma.txt,X 1,%d,2000,csv,pipe,,," % (T0 + 1800)]
+        self.write_manifest("layout.csv", rows, header="file,crossing_id,t_start,fs,format,delimiter,decimal,time_column")
+        done = self.ingest("layout.csv")
+        self.assertEqual(done.returncode, 1, done.stderr)
+        self.assertIn("(manifest line 3): ts_from_csv: the time column gives fs = 2000 Hz (lines 1 to 4), not the "
+                      "fs = 1000 Hz stated", done.stderr)
+        self.assertIn("(manifest line 4): ts_from_csv: line 1 has 2 fields, fewer than time_column 3", done.stderr)
+        self.assertIn("(manifest line 5): column delimiter = pipe is not one of", done.stderr)
+        self.assertIn("4 rows: 1 imported, 0 already present, 3 refused", done.stderr)
+        conn = sqlite3.connect(self.db)
+        (blob,) = conn.execute("SELECT accel FROM passages").fetchone()
+        conn.close()
+        np.testing.assert_array_equal(np.frombuffer(blob, "<f4"), np.float32([1.5, -2.25, 0.125, 4]))
 
 
 class DiskFullTest(unittest.TestCase):
