@@ -2,6 +2,8 @@
 
 #include <vector>
 
+#include "core/recording_limits.hpp"
+
 namespace railcm {
 
 std::span<const OptionSpec> delimited_text_option_specs() {
@@ -21,8 +23,8 @@ std::span<const OptionSpec> delimited_text_option_specs() {
        .choices = {"s", "ms", "us"}},
       {.name = "units", .type = T::kChoice, .description = "of the samples (else the header's, else m/s2)",
        .choices = {"m/s2", "g"}},
-      {.name = "fs", .type = T::kNumber, .description = "the rate the time column must give", .min = 0.001,
-       .max = 1e9, .unit = "Hz"},
+      {.name = "fs", .type = T::kNumber, .description = "the rate the time column must give",
+       .min = kMinSampleRate, .max = kMaxSampleRate, .unit = "Hz"},
   };
   return specs;
 }
