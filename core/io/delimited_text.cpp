@@ -134,7 +134,7 @@ bool looks_numeric(std::string_view field, char decimal) {
   return std::from_chars(s.data(), end, value).ptr == end;
 }
 
-// One unit unit written in a header field as "accel [g]" or "accel (m/s^2)": the text inside
+// The unit written in a header field as "accel [g]" or "accel (m/s^2)": the text inside
 // the last brackets, or empty.
 std::string_view bracketed_unit(std::string_view name) {
   name = trim(name);
@@ -154,7 +154,7 @@ std::string lower(std::string_view s) {
 }
 
 // The spellings docs/functions.md lists (case does not matter).
-bool accel_unit(std::string_view text, AccelUnits& units) {
+bool parse_accel_unit(std::string_view text, AccelUnits& units) {
   const std::string u = lower(text);
   for (const char* s : {"m/s2", "m/s^2", "m/s\xC2\xB2", "m s-2", "m s^-2", "m*s^-2", "m\xC2\xB7s\xE2\x81\xBB\xC2\xB2"}) {
     if (u == s) return units = AccelUnits::kMetresPerSecondSquared, true;
@@ -165,7 +165,7 @@ bool accel_unit(std::string_view text, AccelUnits& units) {
   return false;
 }
 
-bool time_unit(std::string_view text, TimeUnit& unit) {
+bool parse_time_unit(std::string_view text, TimeUnit& unit) {
   const std::string u = lower(text);
   if (u == "s") return unit = TimeUnit::kSecond, true;
   if (u == "ms") return unit = TimeUnit::kMillisecond, true;
@@ -189,7 +189,8 @@ TimeDigits time_digits(std::string_view field) {
   int exponent = 0;
   const size_t e = field.find_first_of("eE");
   if (e != std::string_view::npos) {
-    std::from_chars(field.data() + e + 1 + (e + 1 < field.size() && field[e + 1] == '+'), field.data() + field.size(), exponent);
+    const size_t digits = e + 1 + (e + 1 < field.size() && field[e + 1] == '+');
+    std::from_chars(field.data() + digits, field.data() + field.size(), exponent);
     field = field.substr(0, e);
   }
   const size_t point = field.find_first_of(".,");
@@ -255,7 +256,7 @@ class Pass {
     int expected_fields = -1;
     long long fields_line = 0;
     AccelUnits units = options_.units;
-    TimeUnit time_unit_ = options_.time_unit;
+    TimeUnit column_time_unit = options_.time_unit;
     const int time_index = options_.time_column - 1;
     while (lines.next(line, number)) {
       split(line, plan_.delimiter, fields);
@@ -296,7 +297,9 @@ class Pass {
           RAILCM_RETURN_IF_ERROR(header_fields(header_line, header_number, n, number, names));
           fields_line = header_number;
           RAILCM_RETURN_IF_ERROR(header_units(names[index], header_number, units));
-          if (time_index >= 0) RAILCM_RETURN_IF_ERROR(header_time_unit(names[time_index], header_number, time_unit_));
+          if (time_index >= 0) {
+            RAILCM_RETURN_IF_ERROR(header_time_unit(names[time_index], header_number, column_time_unit));
+          }
         }
       }
       if (out.values.size() == static_cast<size_t>(kMaxRecordingSamples)) {
@@ -319,7 +322,7 @@ class Pass {
       if (time_index >= 0) {
         double t = 0;
         RAILCM_RETURN_IF_ERROR(number_field(fields[time_index], number, time_index, true, t));
-        const double per = seconds_per(time_unit_);
+        const double per = seconds_per(column_time_unit);
         out.times.push_back(t * per);
         out.lines.push_back(number);
         TimeDigits digits = time_digits(fields[time_index]);
@@ -369,7 +372,7 @@ class Pass {
     const std::string_view unit = bracketed_unit(name);
     if (unit.empty()) return Status::Ok();
     AccelUnits stated;
-    if (!accel_unit(unit, stated)) {
+    if (!parse_accel_unit(unit, stated)) {
       return Status::Error(line_text(line) + ", the header " + quoted(trim(name)) + " gives the unit " + quoted(unit) +
                            ", not one of m/s2, m/s^2, m/s\xC2\xB2 or g (docs/functions.md lists the spellings)");
     }
@@ -385,7 +388,7 @@ class Pass {
     const std::string_view text = bracketed_unit(name);
     if (text.empty()) return Status::Ok();
     TimeUnit stated;
-    if (!time_unit(text, stated)) {
+    if (!parse_time_unit(text, stated)) {
       return Status::Error(line_text(line) + ", the time column's header " + quoted(trim(name)) + " gives the unit " +
                            quoted(text) + ", not one of s, ms or us");
     }
@@ -425,7 +428,9 @@ class Pass {
     std::string why = " is not a finite number";
     double probe;
     if (parse_double(field, decimal, probe)) why = " is beyond the float32 range";
-    if (decimal == '.' && parse_double(field, ',', probe)) why += " (with a decimal point; a decimal comma? give \"decimal\": \",\")";
+    if (decimal == '.' && parse_double(field, ',', probe)) {
+      why += " (with a decimal point; a decimal comma? give \"decimal\": \",\")";
+    }
     return Status::Error(line_text(line) + ", column " + std::to_string(index + 1) + ": " + quoted(trim(field)) + why);
   }
 

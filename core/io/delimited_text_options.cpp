@@ -46,7 +46,9 @@ Status parse_delimited_text_options(std::string_view json, DelimitedTextOptions&
     options.units = o.text("units") == "g" ? AccelUnits::kStandardGravity : AccelUnits::kMetresPerSecondSquared;
   }
   if (o.has_value("fs")) {
-    if (!o.has_value("time_column")) return Status::Error("options: \"fs\" is checked against a time column: give \"time_column\" too");
+    if (!o.has_value("time_column")) {
+      return Status::Error("options: \"fs\" is checked against a time column: give \"time_column\" too");
+    }
     options.fs = o.number("fs");
   }
   if (options.delimiter == ',' && options.decimal == ',') {

@@ -9,7 +9,9 @@
 namespace railcm {
 namespace {
 
-std::string quoted(std::string_view s) { return "\"" + std::string(s) + "\""; }
+// Strings here are appended, not built as "literal" + std::string(...): GCC 12's -Wrestrict
+// misfires on that form.
+std::string quoted(std::string_view s) { return std::string("\"").append(s).append("\""); }
 
 // "one of "." or ","" / "one of "auto", "true" or "false"".
 std::string choice_list(const std::vector<std::string_view>& choices) {
@@ -29,7 +31,7 @@ std::string found(const JsonScalar& value) {
 }
 
 std::string range_text(const OptionSpec& spec) {
-  const std::string unit = spec.unit.empty() ? "" : " " + std::string(spec.unit);
+  const std::string unit = spec.unit.empty() ? "" : std::string(" ").append(spec.unit);
   const bool has_min = std::isfinite(spec.min), has_max = std::isfinite(spec.max);
   if (has_min && has_max) return " from " + fmt_num(spec.min) + " to " + fmt_num(spec.max) + unit;
   if (has_min) return " >= " + fmt_num(spec.min) + unit;
