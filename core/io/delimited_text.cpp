@@ -106,6 +106,11 @@ bool normalized(std::string_view field, char decimal, std::string& buffer, std::
   const char other = decimal == ',' ? '.' : ',';
   if (field.find(other) != std::string_view::npos) return false;
   if (decimal == ',') {
+    // A decimal comma has a digit on each side ("0,32", not ",32" or "5,"): a comma at the edge
+    // of a number is more likely a delimiter beside a blank ("5,1\t,32").
+    const size_t comma = field.find(',');
+    const auto digit = [&](size_t i) { return i < field.size() && field[i] >= '0' && field[i] <= '9'; };
+    if (comma != std::string_view::npos && (comma == 0 || !digit(comma - 1) || !digit(comma + 1))) return false;
     buffer.assign(field);
     std::replace(buffer.begin(), buffer.end(), ',', '.');
     out = buffer;
@@ -308,9 +313,9 @@ class Pass {
       }
       if (plan_.numbers_only) {
         for (int k = 0; k < n; ++k) {
-          const bool numeric = plan_.decimal ? looks_numeric(fields[k], plan_.decimal)
-                                             : looks_numeric(fields[k], '.') || looks_numeric(fields[k], ',');
-          if (k != index && k != time_index && !numeric) {
+          if (k == index || k == time_index) continue;
+          RAILCM_RETURN_IF_ERROR(note_decimal(fields[k], number));
+          if (!looks_numeric(fields[k], plan_.decimal ? plan_.decimal : decided_decimal())) {
             return Status::Error(line_text(number) + ", column " + std::to_string(k + 1) + ": " + quoted(fields[k]) +
                                  " is not a number" + delimiter_note());
           }
@@ -400,22 +405,26 @@ class Pass {
     return Status::Ok();
   }
 
-  // A number field; with the decimal separator still open, a ',' in it makes it a decimal comma,
-  // and a file that writes both is refused naming one line of each.
-  Status number_field(std::string_view field, long long line, int index, bool as_double, double& value) {
-    char decimal = plan_.decimal;
-    if (!decimal) {
-      const bool comma = field.find(',') != std::string_view::npos;
-      const bool point = field.find('.') != std::string_view::npos;
-      if (comma && !comma_line_) comma_line_ = line, comma_field_ = std::string(trim(field));
-      if (point && !point_line_) point_line_ = line, point_field_ = std::string(trim(field));
-      if (comma_line_ && point_line_) {
-        return Status::Error(line_text(point_line_) + " writes a decimal point (" + quoted(point_field_) + ") and " +
-                             line_text(comma_line_) + " a decimal comma (" + quoted(comma_field_) +
-                             "): give \"decimal\" in the options");
-      }
-      decimal = comma ? ',' : '.';
+  // A number field, as a float32 or (for times and values in g) a double.
+  // With the decimal separator still open, a ',' in a number makes it a decimal comma, and a
+  // file that writes both is refused naming one line of each.
+  Status note_decimal(std::string_view field, long long line) {
+    if (plan_.decimal) return Status::Ok();
+    const bool comma = field.find(',') != std::string_view::npos;
+    const bool point = field.find('.') != std::string_view::npos;
+    if (comma && !comma_line_) comma_line_ = line, comma_field_ = std::string(trim(field));
+    if (point && !point_line_) point_line_ = line, point_field_ = std::string(trim(field));
+    if (comma_line_ && point_line_) {
+      return Status::Error(line_text(point_line_) + " writes a decimal point (" + quoted(point_field_) + ") and " +
+                           line_text(comma_line_) + " a decimal comma (" + quoted(comma_field_) +
+                           "): give \"decimal\" in the options");
     }
+    return Status::Ok();
+  }
+
+  Status number_field(std::string_view field, long long line, int index, bool as_double, double& value) {
+    RAILCM_RETURN_IF_ERROR(note_decimal(field, line));
+    const char decimal = plan_.decimal ? plan_.decimal : decided_decimal();
     bool ok;
     if (as_double) {
       ok = parse_double(field, decimal, value);
@@ -450,13 +459,14 @@ class Pass {
   std::string comma_field_, point_field_;
 };
 
-// Blanks inside a line: the sign of a layout in blank-separated columns.
-bool has_inner_blanks(std::string_view text) {
+// Whether some line holds one of `bytes` inside it (blanks at a line's ends, and blank lines,
+// do not count: they separate nothing).
+bool inside_some_line(std::string_view text, const char* bytes) {
   Lines lines(text);
   std::string_view line;
   long long number;
   while (lines.next(line, number)) {
-    if (line.find_first_of(" \t") != std::string_view::npos) return true;
+    if (line.find_first_of(bytes) != std::string_view::npos) return true;
   }
   return false;
 }
@@ -599,14 +609,14 @@ Status read_delimited_text(std::string_view text, const DelimitedTextOptions& op
     lines.next(next_line, next_number);
     plan.delimiter = delimiter_of_text_line(first_line, next_line, options.decimal);
   } else if (!plan.delimiter && any) {
-    if (text.find(';') != std::string_view::npos) {
+    if (inside_some_line(text, ";")) {
       plan.delimiter = ';';
-    } else if (text.find('\t') != std::string_view::npos) {
+    } else if (inside_some_line(text, "\t")) {
       plan.delimiter = '\t';
-    } else if (options.decimal != ',' && text.find(',') != std::string_view::npos) {
+    } else if (options.decimal != ',' && inside_some_line(text, ",")) {
       plan.delimiter = ',';
       comma_case = !options.decimal;
-    } else if (has_inner_blanks(text)) {
+    } else if (inside_some_line(text, " ")) {
       plan.delimiter = ' ';
     }
   }

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include <cstring>
+#include <cmath>
+#include <cstdio>
+#include <iterator>
+#include <random>
 #include <string>
 
 #include "core/io/delimited_text_options.hpp"
@@ -140,6 +143,65 @@ TEST(DelimitedText, Float32NearestToTheText) {
   EXPECT_FALSE(parse_float32("+-1", '.', f));
   EXPECT_FALSE(parse_float32("1.5", ',', f));
   EXPECT_TRUE(has(read("a\n1e39\n").status, "beyond the float32 range"));
+}
+
+// Random text over the bytes that matter (separators, signs, digits, line ends, a letter):
+// never a crash, and what is accepted reads the same again with the detected delimiter and
+// decimal separator given, every sample finite.
+TEST(DelimitedText, RandomTextIsReadConsistentlyOrRefused) {
+  std::mt19937 rng(20260306);
+  const std::string alphabet = "0123456789,,,;;..\t  -+eE\n\n\n\r\xEF\xBB\xBFx[g]";
+  const std::string numeric = "0123456789012345,,,;..\t  -\n\n\n";  // half the trials: numbers only
+  const char* option_sets[] = {"{}", R"({"time_column": 1})", R"({"column": 2})", R"({"header": false})",
+                               R"({"decimal": ","})", R"({"delimiter": " "})", R"({"units": "g"})"};
+  int accepted = 0, refused = 0, headerless = 0;
+  for (int trial = 0; trial < 40000; ++trial) {
+    std::string text;
+    const int length = static_cast<int>(rng() % 60);
+    const std::string& bytes = trial % 2 ? numeric : alphabet;
+    for (int i = 0; i < length; ++i) text += bytes[rng() % bytes.size()];
+    const char* json = option_sets[rng() % std::size(option_sets)];
+    const Read r = read(text, json);
+    if (!r.status.ok()) {
+      ++refused;
+      EXPECT_FALSE(r.status.message().empty());
+      continue;
+    }
+    ++accepted;
+    for (Eigen::Index i = 0; i < r.reading.samples.size(); ++i) ASSERT_TRUE(std::isfinite(r.reading.samples[i])) << text;
+    DelimitedTextOptions again;
+    ASSERT_TRUE(parse_delimited_text_options(json, again).ok());
+    if (r.reading.delimiter) again.delimiter = r.reading.delimiter;
+    again.decimal = r.reading.decimal;
+    DelimitedTextReading second;
+    const Status s = read_delimited_text(text, again, second);
+    ASSERT_TRUE(s.ok()) << "'" << text << "' " << json << ": " << s.message();
+    ASSERT_EQ(second.samples.size(), r.reading.samples.size()) << text;
+    for (Eigen::Index i = 0; i < second.samples.size(); ++i) ASSERT_EQ(second.samples[i], r.reading.samples[i]) << text;
+    // Never ambiguous: in a file of numbers only (no header, no text fields, whose layout the
+    // documented priorities settle), every other delimiter and decimal separator either fails
+    // or reads the same samples.
+    if (r.reading.header || text.find_first_not_of("0123456789+-.,;eE \t\r\n") != std::string::npos) continue;
+    ++headerless;
+    for (const char* d : {",", ";", "\\t", " "}) {
+      for (const char* p : {".", ","}) {
+        if (std::string(d) == "," && std::string(p) == ",") continue;
+        const std::string other = std::string("{\"delimiter\": \"") + d + "\", \"decimal\": \"" + p +
+                                  "\", \"header\": false" + (std::string(json) == "{}" ? "}" : ", " + std::string(json + 1));
+        const Read o = read(text, other);
+        if (!o.status.ok()) continue;
+        ASSERT_EQ(o.reading.samples.size(), r.reading.samples.size()) << "'" << text << "' " << json << " vs " << other;
+        for (Eigen::Index i = 0; i < o.reading.samples.size(); ++i) {
+          ASSERT_EQ(o.reading.samples[i], r.reading.samples[i]) << "'" << text << "' " << json << " vs " << other;
+        }
+      }
+    }
+  }
+  std::printf("random texts: %d accepted (%d of numbers only, checked against every other reading), %d refused\n",
+              accepted, headerless, refused);
+  EXPECT_GT(accepted, 1000);
+  EXPECT_GT(headerless, 1000);
+  EXPECT_GT(refused, 1000);
 }
 
 TEST(DelimitedText, TooManySamples) {
