@@ -276,6 +276,13 @@ class Pass {
           continue;
         }
       }
+      // Another delimiter inside a line ("0;1,5" under a "time,accel" header) would leave a
+      // column that is not read holding two fields: refused.
+      const char* foreign = plan_.delimiter == ';' ? "" : plan_.delimiter == '\t' || plan_.delimiter == ' ' ? ";" : ";\t";
+      if (const size_t at = line.find_first_of(foreign); at != std::string_view::npos) {
+        return Status::Error(line_text(number) + " holds " + delimiter_name(line[at]) + " where fields are split at " +
+                             delimiter_name(plan_.delimiter) + (options_.delimiter ? "" : " (as detected)"));
+      }
       if (expected_fields >= 0 && n != expected_fields) {
         return Status::Error(line_text(number) + " has " + std::to_string(n) + " fields where " +
                              (out.header ? "the header (line " + std::to_string(fields_line) + ") has "

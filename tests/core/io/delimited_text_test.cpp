@@ -87,6 +87,14 @@ TEST(DelimitedText, AmbiguousCommaIsRefusedNamingTheLineAndBothReadings) {
   EXPECT_EQ(second.reading.samples[1], 4);
 }
 
+TEST(DelimitedText, AnotherDelimiterInsideALineIsRefused) {
+  // The header fixes ','; "0;1,5" would give '0;1' (not read) and 5.
+  const Status s = read("time,accel\n0;1,5\n").status;
+  EXPECT_TRUE(has(s, "line 2 holds ';' where fields are split at ','")) << s.message();
+  EXPECT_TRUE(has(read("time,accel\n0\t1,5\n").status, "line 2 holds tab"));
+  EXPECT_TRUE(read("time accel\n0\t1,5\n").status.ok());  // blanks: tabs are blanks
+}
+
 TEST(DelimitedText, MixedDecimalSeparatorsAreRefused) {
   const Status s = read("a;b\n0;1,5\n1;2.5\n").status;
   EXPECT_TRUE(has(s, "line 3 writes a decimal point ('2.5')")) << s.message();
