@@ -59,7 +59,9 @@ void ts_from_csv(Call& call) {
 
 void ts_csv_rate(Call& call) {
   const DelimitedTextOptions options = csv_options(call, 1);
-  if (!options.time_column) call.fail_arg(1, "options", "must give \"time_column\": the rate comes from a time column");
+  if (!options.time_column && options.time_column_name.empty()) {
+    call.fail_arg(1, "options", "must give \"time_column\" or \"time_column_name\": the rate comes from a time column");
+  }
   DelimitedTextReading reading;
   call.check(read_delimited_text(call.text(0, "csv"), options, reading));
   call.result_double(reading.fs);

@@ -262,14 +262,20 @@ class Pass {
     long long fields_line = 0;
     AccelUnits units = options_.units;
     TimeUnit column_time_unit = options_.time_unit;
-    const int time_index = options_.time_column - 1;
+    const bool by_name = !options_.column_name.empty() || !options_.time_column_name.empty();
+    if (by_name && options_.header == HeaderMode::kAbsent) {
+      return Status::Error("columns named need a header line, but the options say \"header\": false");
+    }
+    int named_index = -1;
+    int time_index = options_.time_column - 1;
+    std::vector<std::string_view> names;
     while (lines.next(line, number)) {
       split(line, plan_.delimiter, fields);
       const int n = static_cast<int>(fields.size());
       if (first) {
         first = false;
         const int index = options_.column == 0 ? n - 1 : std::min(options_.column, n) - 1;
-        if (is_header(fields[index])) {  // read once the data lines show the field count
+        if (by_name || is_header(fields[index])) {  // read once the data lines show the field count
           out.header = true;
           header_line = line;
           header_number = number;
@@ -289,7 +295,12 @@ class Pass {
                                          : std::string("earlier lines have ")) +
                              std::to_string(expected_fields) + delimiter_note());
       }
-      const int index = options_.column == 0 ? n - 1 : options_.column - 1;
+      if (expected_fields < 0 && out.header) {
+        RAILCM_RETURN_IF_ERROR(header_fields(header_line, header_number, n, number, names));
+        RAILCM_RETURN_IF_ERROR(named_column(names, options_.column_name, header_number, named_index));
+        RAILCM_RETURN_IF_ERROR(named_column(names, options_.time_column_name, header_number, time_index));
+      }
+      const int index = named_index >= 0 ? named_index : options_.column == 0 ? n - 1 : options_.column - 1;
       if (index >= n) {
         return Status::Error(line_text(number) + " has " + std::to_string(n) + " fields, fewer than column " +
                              std::to_string(options_.column) + delimiter_note());
@@ -299,14 +310,12 @@ class Pass {
                              std::to_string(options_.time_column) + delimiter_note());
       }
       if (time_index == index) {
-        return Status::Error("time_column " + std::to_string(options_.time_column) + " is the samples' column");
+        return Status::Error("the time column (" + std::to_string(time_index + 1) + ") is the samples' column");
       }
       if (expected_fields < 0) {
         expected_fields = n;
         fields_line = number;
         if (out.header) {
-          std::vector<std::string_view> names;
-          RAILCM_RETURN_IF_ERROR(header_fields(header_line, header_number, n, number, names));
           fields_line = header_number;
           RAILCM_RETURN_IF_ERROR(header_units(names[index], header_number, units));
           if (time_index >= 0) {
@@ -377,6 +386,32 @@ class Pass {
       return Status::Error(line_text(data_line) + " has " + std::to_string(n) + " fields where the header (line " +
                            std::to_string(line) + ") has " + std::to_string(names.size()) + delimiter_note());
     }
+    return Status::Ok();
+  }
+
+  // The column whose header name is `name`, with or without its unit ("accel" finds
+  // "accel [g]"); a name that two columns have is refused.
+  static Status named_column(const std::vector<std::string_view>& names, const std::string& name, long long line,
+                             int& index) {
+    if (name.empty()) return Status::Ok();
+    int found = -1;
+    std::string known;
+    for (size_t k = 0; k < names.size(); ++k) {
+      const std::string_view full = trim(names[k]);
+      const std::string_view unit = bracketed_unit(full);
+      const std::string_view bare = unit.empty() ? full : trim(full.substr(0, full.rfind(full.back() == ']' ? '[' : '(')));
+      known += (k ? ", " : "") + quoted(full);
+      if (full != name && bare != name) continue;
+      if (found >= 0) {
+        return Status::Error(line_text(line) + ", the header, has two columns named " + quoted(name) + ": " +
+                             std::to_string(found + 1) + " and " + std::to_string(k + 1));
+      }
+      found = static_cast<int>(k);
+    }
+    if (found < 0) {
+      return Status::Error(line_text(line) + ", the header, has no column named " + quoted(name) + " (it has " + known + ")");
+    }
+    index = found;
     return Status::Ok();
   }
 
@@ -524,6 +559,8 @@ Status check_options(const DelimitedTextOptions& o) {
   if (o.delimiter == ',' && o.decimal == ',') return Status::Error("delimiter and decimal cannot both be ','");
   if (o.column < 0) return Status::Error("column = " + std::to_string(o.column) + " must be >= 1 (or 0 for the last column)");
   if (o.time_column < 0) return Status::Error("time_column = " + std::to_string(o.time_column) + " must be >= 1");
+  if (o.column && !o.column_name.empty()) return Status::Error("give column or column_name, not both");
+  if (o.time_column && !o.time_column_name.empty()) return Status::Error("give time_column or time_column_name, not both");
   if (o.time_column && o.time_column == o.column) {
     return Status::Error("time_column " + std::to_string(o.time_column) + " is the samples' column");
   }
@@ -645,7 +682,7 @@ Status read_delimited_text(std::string_view text, const DelimitedTextOptions& op
   }
   RAILCM_RETURN_IF_ERROR(status);
   double fs = 0;
-  if (options.time_column) RAILCM_RETURN_IF_ERROR(time_rate(pass, options, fs));
+  if (options.time_column || !options.time_column_name.empty()) RAILCM_RETURN_IF_ERROR(time_rate(pass, options, fs));
   out.samples = Eigen::Map<const Vec>(pass.values.data(), static_cast<Eigen::Index>(pass.values.size()));
   out.fs = fs;
   out.delimiter = plan.delimiter;

@@ -5,6 +5,7 @@
 // ts_from_csv). A sample is the float32 nearest to its decimal text.
 #pragma once
 
+#include <string>
 #include <string_view>
 
 #include "core/eigen_types.hpp"
@@ -25,6 +26,10 @@ struct DelimitedTextOptions {
   HeaderMode header = HeaderMode::kAuto;
   int column = 0;       // the samples' column, from 1; 0: the last
   int time_column = 0;  // from 1; 0: none
+  // Columns by their header names instead ("accel", or "accel [g]" with its unit): they
+  // require a header line. Empty: not by name.
+  std::string column_name;
+  std::string time_column_name;
   AccelUnits units = AccelUnits::kUnstated;  // unstated here and in the header: m/s²
   TimeUnit time_unit = TimeUnit::kUnstated;  // of the time column; unstated here and in the header: s
   double fs = 0;        // Hz; > 0: the rate the time column must give

@@ -19,6 +19,8 @@ std::span<const OptionSpec> delimited_text_option_specs() {
        .description = "the samples' column from 1; 0: the last", .min = 0, .max = 1000000},
       {.name = "time_column", .type = T::kInteger, .description = "a column of times, from which the rate is derived",
        .min = 1, .max = 1000000},
+      {.name = "column_name", .type = T::kText, .description = "the samples' column by its header name"},
+      {.name = "time_column_name", .type = T::kText, .description = "the time column by its header name"},
       {.name = "time_unit", .type = T::kChoice, .description = "of the time column (else its header's, else s)",
        .choices = {"s", "ms", "us"}},
       {.name = "units", .type = T::kChoice, .description = "of the samples (else the header's, else m/s2)",
@@ -38,6 +40,8 @@ Status parse_delimited_text_options(std::string_view json, DelimitedTextOptions&
   options.header = header == "true" ? HeaderMode::kPresent : header == "false" ? HeaderMode::kAbsent : HeaderMode::kAuto;
   options.column = static_cast<int>(o.integer("column"));
   if (o.has_value("time_column")) options.time_column = static_cast<int>(o.integer("time_column"));
+  if (o.has_value("column_name")) options.column_name = o.text("column_name");
+  if (o.has_value("time_column_name")) options.time_column_name = o.text("time_column_name");
   if (o.has_value("time_unit")) {
     const std::string& u = o.text("time_unit");
     options.time_unit = u == "ms" ? TimeUnit::kMillisecond : u == "us" ? TimeUnit::kMicrosecond : TimeUnit::kSecond;
@@ -46,7 +50,7 @@ Status parse_delimited_text_options(std::string_view json, DelimitedTextOptions&
     options.units = o.text("units") == "g" ? AccelUnits::kStandardGravity : AccelUnits::kMetresPerSecondSquared;
   }
   if (o.has_value("fs")) {
-    if (!o.has_value("time_column")) {
+    if (!o.has_value("time_column") && !o.has_value("time_column_name")) {
       return Status::Error("options: \"fs\" is checked against a time column: give \"time_column\" too");
     }
     options.fs = o.number("fs");

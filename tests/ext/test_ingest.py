@@ -218,24 +218,32 @@ class IngestTest(unittest.TestCase):
         print("start times: %d accepted, %d refused" % (len(good), len(bad)))
 
     def test_csv_layout_columns_and_rate_check(self):
-        """A decimal-comma file with a time column through the manifest's columns: the samples
-        as written, and a manifest fs the times contradict is refused naming the lines."""
+        """A decimal-comma file with a time column through the manifest's columns, and one whose
+        columns are named by their headers: the samples as written (in g: times 9.80665); a
+        manifest fs the times contradict and a name the header lacks are refused."""
         with open(os.path.join(self.tmp, "comma.txt"), "w") as f:
             f.write("0\t1,5\n0,0005\t-2,25\n0,001\t0,125\n0,0015\t4\n")
-        rows = ["comma.txt,X 1,%d,2000,csv,tab,comma,1" % T0, "comma.txt,X 1,%d,1000,csv,tab,comma,1" % (T0 + 600),
-                "comma.txt,X 1,%d,2000,csv,tab,comma,3" % (T0 + 1200), "comma.txt,X 1,%d,2000,csv,pipe,,," % (T0 + 1800)]
-        self.write_manifest("layout.csv", rows, header="file,crossing_id,t_start,fs,format,delimiter,decimal,time_column")
+        with open(os.path.join(self.tmp, "named.csv"), "w") as f:
+            f.write("Zeit [ms];Temperatur;Beschleunigung [g]\n0;21;1\n0,5;21;-0,5\n1;21;0,25\n")
+        rows = ["comma.txt,X 1,%d,2000,csv,tab,comma,1," % T0, "comma.txt,X 1,%d,1000,csv,tab,comma,1," % (T0 + 600),
+                "comma.txt,X 1,%d,2000,csv,tab,comma,3," % (T0 + 1200), "comma.txt,X 1,%d,2000,csv,pipe,,,," % (T0 + 1800),
+                "named.csv,X 1,%d,2000,,,,Zeit,Beschleunigung" % (T0 + 2400),
+                "named.csv,X 1,%d,2000,,,,Zeit,Accel" % (T0 + 3000)]
+        self.write_manifest("layout.csv", rows,
+                            header="file,crossing_id,t_start,fs,format,delimiter,decimal,time_column,column")
         done = self.ingest("layout.csv")
         self.assertEqual(done.returncode, 1, done.stderr)
         self.assertIn("(manifest line 3): ts_from_csv: the time column gives fs = 2000 Hz (lines 1 to 4), not the "
                       "fs = 1000 Hz stated", done.stderr)
         self.assertIn("(manifest line 4): ts_from_csv: line 1 has 2 fields, fewer than time_column 3", done.stderr)
         self.assertIn("(manifest line 5): column delimiter = pipe is not one of", done.stderr)
-        self.assertIn("4 rows: 1 imported, 0 already present, 3 refused", done.stderr)
+        self.assertIn("(manifest line 7): ts_from_csv: line 1, the header, has no column named 'Accel'", done.stderr)
+        self.assertIn("6 rows: 2 imported, 0 already present, 4 refused", done.stderr)
         conn = sqlite3.connect(self.db)
-        (blob,) = conn.execute("SELECT accel FROM passages").fetchone()
+        (comma, named) = [r[0] for r in conn.execute("SELECT accel FROM passages ORDER BY t_start")]
         conn.close()
-        np.testing.assert_array_equal(np.frombuffer(blob, "<f4"), np.float32([1.5, -2.25, 0.125, 4]))
+        np.testing.assert_array_equal(np.frombuffer(comma, "<f4"), np.float32([1.5, -2.25, 0.125, 4]))
+        np.testing.assert_array_equal(np.frombuffer(named, "<f4"), (np.array([1, -0.5, 0.25]) * 9.80665).astype("<f4"))
 
 
 class DiskFullTest(unittest.TestCase):

@@ -95,6 +95,21 @@ TEST(DelimitedText, AnotherDelimiterInsideALineIsRefused) {
   EXPECT_TRUE(read("time accel\n0\t1,5\n").status.ok());  // blanks: tabs are blanks
 }
 
+TEST(DelimitedText, ColumnsByHeaderName) {
+  const std::string text = "Zeit [ms];x;Beschleunigung [g];y\n0;7;1;8\n0,5;7;-0,5;8\n1;7;2;8\n";
+  Read r = read(text, R"({"column_name": "Beschleunigung", "time_column_name": "Zeit"})");
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  ASSERT_EQ(r.reading.samples.size(), 3);
+  EXPECT_EQ(r.reading.samples[1], -0.5 * kStandardGravity);
+  EXPECT_NEAR(r.reading.fs, 2000, 1e-9);
+  EXPECT_TRUE(read(text, R"({"column_name": "Beschleunigung [g]"})").status.ok());
+  const Status missing = read(text, R"({"column_name": "accel"})").status;
+  EXPECT_TRUE(has(missing, "line 1, the header, has no column named 'accel' (it has 'Zeit [ms]', 'x',")) << missing.message();
+  EXPECT_TRUE(has(read("a,a\n1,2\n", R"({"column_name": "a"})").status, "two columns named 'a': 1 and 2"));
+  EXPECT_TRUE(has(read(text, R"({"column_name": "x", "column": 2})").status, "not both"));
+  EXPECT_TRUE(has(read(text, R"({"column_name": "x", "header": false})").status, "need a header line"));
+}
+
 TEST(DelimitedText, MixedDecimalSeparatorsAreRefused) {
   const Status s = read("a;b\n0;1,5\n1;2.5\n").status;
   EXPECT_TRUE(has(s, "line 3 writes a decimal point ('2.5')")) << s.message();
