@@ -118,9 +118,10 @@ CREATE VIEW every_function AS SELECT
   (SELECT count(*) FROM ts_each(NULL)) AS c37, (SELECT count(*) FROM ts_each(NULL, 2000)) AS c38,
   (SELECT count(*) FROM cm_bogies(NULL, 2000, 40)) AS c39,
   (SELECT count(*) FROM cm_bogies(NULL, 2000, 40, 2.9)) AS c40,
-  (SELECT count(*) FROM ts_each(x'0000803f00000040')) AS c41;
+  (SELECT count(*) FROM ts_each(x'0000803f00000040')) AS c41,
+  ts_from_csv(NULL, '{}') AS c42, ts_csv_rate(NULL, '{"time_column": 1}') AS c43;
 SELECT coalesce(c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14, c15, c16, c17, c18, c19, c20,
-                c21, c22, c23, c24, c25, c26, c27, c28, c29, c30, c31, c32, c33, c34, c35, c36) IS NULL
+                c21, c22, c23, c24, c25, c26, c27, c28, c29, c30, c31, c32, c33, c34, c35, c36, c42, c43) IS NULL
        AND c37 = 0 AND c38 = 0 AND c39 = 0 AND c40 = 0 AND c41 = 2
 FROM every_function;
 
