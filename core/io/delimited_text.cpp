@@ -25,16 +25,6 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-// The text for a message, shortened to about 40 bytes, never inside a UTF-8 character.
-std::string quoted(std::string_view s) {
-  constexpr size_t kMax = 40;
-  size_t cut = std::min(kMax, s.size());
-  while (cut < s.size() && cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
-  std::string out(s.substr(0, cut));
-  if (cut < s.size()) out += "...";
-  return "'" + out + "'";
-}
-
 std::string delimiter_name(char d) {
   switch (d) {
     case '\t': return "tab";
@@ -332,7 +322,7 @@ class Pass {
           if (k == index || k == time_index) continue;
           RAILCM_RETURN_IF_ERROR(note_decimal(fields[k], number));
           if (!looks_numeric(fields[k], plan_.decimal ? plan_.decimal : decided_decimal())) {
-            return Status::Error(line_text(number) + ", column " + std::to_string(k + 1) + ": " + quoted(fields[k]) +
+            return Status::Error(line_text(number) + ", column " + std::to_string(k + 1) + ": " + quoted_excerpt(fields[k]) +
                                  " is not a number" + delimiter_note());
           }
         }
@@ -400,16 +390,16 @@ class Pass {
       const std::string_view full = trim(names[k]);
       const std::string_view unit = bracketed_unit(full);
       const std::string_view bare = unit.empty() ? full : trim(full.substr(0, full.rfind(full.back() == ']' ? '[' : '(')));
-      known += (k ? ", " : "") + quoted(full);
+      known += (k ? ", " : "") + quoted_excerpt(full);
       if (full != name && bare != name) continue;
       if (found >= 0) {
-        return Status::Error(line_text(line) + ", the header, has two columns named " + quoted(name) + ": " +
+        return Status::Error(line_text(line) + ", the header, has two columns named " + quoted_excerpt(name) + ": " +
                              std::to_string(found + 1) + " and " + std::to_string(k + 1));
       }
       found = static_cast<int>(k);
     }
     if (found < 0) {
-      return Status::Error(line_text(line) + ", the header, has no column named " + quoted(name) + " (it has " + known + ")");
+      return Status::Error(line_text(line) + ", the header, has no column named " + quoted_excerpt(name) + " (it has " + known + ")");
     }
     index = found;
     return Status::Ok();
@@ -420,11 +410,11 @@ class Pass {
     if (unit.empty()) return Status::Ok();
     AccelUnits stated;
     if (!parse_accel_unit(unit, stated)) {
-      return Status::Error(line_text(line) + ", the header " + quoted(trim(name)) + " gives the unit " + quoted(unit) +
+      return Status::Error(line_text(line) + ", the header " + quoted_excerpt(trim(name)) + " gives the unit " + quoted_excerpt(unit) +
                            ", not one of m/s2, m/s^2, m/s\xC2\xB2 or g (docs/functions.md lists the spellings)");
     }
     if (units != AccelUnits::kUnstated && units != stated) {
-      return Status::Error(line_text(line) + ", the header " + quoted(trim(name)) + " gives the unit " + quoted(unit) +
+      return Status::Error(line_text(line) + ", the header " + quoted_excerpt(trim(name)) + " gives the unit " + quoted_excerpt(unit) +
                            " where the options say " + (units == AccelUnits::kStandardGravity ? "g" : "m/s2"));
     }
     units = stated;
@@ -436,12 +426,12 @@ class Pass {
     if (text.empty()) return Status::Ok();
     TimeUnit stated;
     if (!parse_time_unit(text, stated)) {
-      return Status::Error(line_text(line) + ", the time column's header " + quoted(trim(name)) + " gives the unit " +
-                           quoted(text) + ", not one of s, ms or us");
+      return Status::Error(line_text(line) + ", the time column's header " + quoted_excerpt(trim(name)) + " gives the unit " +
+                           quoted_excerpt(text) + ", not one of s, ms or us");
     }
     if (unit != TimeUnit::kUnstated && unit != stated) {
-      return Status::Error(line_text(line) + ", the time column's header " + quoted(trim(name)) + " gives the unit " +
-                           quoted(text) + ", not the time_unit the options say");
+      return Status::Error(line_text(line) + ", the time column's header " + quoted_excerpt(trim(name)) + " gives the unit " +
+                           quoted_excerpt(text) + ", not the time_unit the options say");
     }
     unit = stated;
     return Status::Ok();
@@ -457,8 +447,8 @@ class Pass {
     if (comma && !comma_line_) comma_line_ = line, comma_field_ = std::string(trim(field));
     if (point && !point_line_) point_line_ = line, point_field_ = std::string(trim(field));
     if (comma_line_ && point_line_) {
-      return Status::Error(line_text(point_line_) + " writes a decimal point (" + quoted(point_field_) + ") and " +
-                           line_text(comma_line_) + " a decimal comma (" + quoted(comma_field_) +
+      return Status::Error(line_text(point_line_) + " writes a decimal point (" + quoted_excerpt(point_field_) + ") and " +
+                           line_text(comma_line_) + " a decimal comma (" + quoted_excerpt(comma_field_) +
                            "): give \"decimal\" in the options");
     }
     return Status::Ok();
@@ -482,7 +472,7 @@ class Pass {
     if (decimal == '.' && parse_double(field, ',', probe)) {
       why += " (with a decimal point; a decimal comma? give \"decimal\": \",\")";
     }
-    return Status::Error(line_text(line) + ", column " + std::to_string(index + 1) + ": " + quoted(trim(field)) + why);
+    return Status::Error(line_text(line) + ", column " + std::to_string(index + 1) + ": " + quoted_excerpt(trim(field)) + why);
   }
 
   char decided_decimal() const {
@@ -544,7 +534,7 @@ Status comma_ambiguity(std::string_view text) {
   long long number = 0;
   while (lines.next(line, number) && line.find(',') == std::string_view::npos) {
   }
-  return Status::Error(line_text(number) + " reads two ways: " + quoted(line) + " is " + join_fields(line, ' ', ',') +
+  return Status::Error(line_text(number) + " reads two ways: " + quoted_excerpt(line) + " is " + join_fields(line, ' ', ',') +
                        " with a decimal comma, or " + join_fields(line, ',', '.') +
                        " with ',' between fields; give \"decimal\" or \"delimiter\" in the options");
 }

@@ -21,16 +21,6 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-// The text for a message, shortened to about 40 bytes, never inside a UTF-8 character.
-std::string quoted(std::string_view s) {
-  constexpr size_t kMax = 40;
-  size_t cut = std::min(kMax, s.size());
-  while (cut < s.size() && cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
-  std::string out(s.substr(0, cut));
-  if (cut < s.size()) out += "...";
-  return "'" + out + "'";
-}
-
 Status too_many_samples() {
   return Status::TooLarge("holds more than " + std::to_string(kMaxRecordingSamples) +
                           " samples, the maximum recording length");
@@ -41,7 +31,7 @@ Status too_many_samples() {
 Status parse_json_array(std::string_view text, Vec& samples) {
   std::string_view s = trim(text);
   if (s.size() < 2 || s.front() != '[' || s.back() != ']') {
-    return Status::Error("text must be a JSON array of numbers such as [0.1, -2.5], found " + quoted(s));
+    return Status::Error("text must be a JSON array of numbers such as [0.1, -2.5], found " + quoted_excerpt(s));
   }
   s = trim(s.substr(1, s.size() - 2));
   std::vector<double> values;
@@ -52,10 +42,10 @@ Status parse_json_array(std::string_view text, Vec& samples) {
         const std::string_view item = trim(s.substr(start, i - start));
         const JsonNumber n = read_json_number(item);
         if (n.outcome == JsonNumber::Outcome::kTooLarge) {
-          return Status::Error("element " + std::to_string(values.size()) + " of the JSON array is too large for a double: " + quoted(item));
+          return Status::Error("element " + std::to_string(values.size()) + " of the JSON array is too large for a double: " + quoted_excerpt(item));
         }
         if (n.outcome != JsonNumber::Outcome::kNumber || n.length != item.size()) {
-          return Status::Error("element " + std::to_string(values.size()) + " of the JSON array is not a finite number: " + quoted(item));
+          return Status::Error("element " + std::to_string(values.size()) + " of the JSON array is not a finite number: " + quoted_excerpt(item));
         }
         if (values.size() == static_cast<size_t>(kMaxRecordingSamples)) return too_many_samples();
         values.push_back(n.value);
