@@ -26,12 +26,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <span>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "core/format.hpp"
-#include "core/io/json_object.hpp"
+#include "core/io/options.hpp"
 #include "core/recording_limits.hpp"
 #include "core/version.hpp"
 #include "ext/functions.hpp"
@@ -51,13 +51,17 @@ struct RetentionOptions {
   long long batch = kDefaultBatch;
 };
 
-double number_option(const Call& call, const JsonMember& m, double lo, double hi, const char* unit) {
-  const auto* d = std::get_if<double>(&m.value);
-  if (!d || !(*d >= lo && *d <= hi)) {
-    call.fail_arg(0, "options_json", "\"" + m.key + "\" must be a number from " + fmt_num(lo) + " to " + fmt_num(hi) +
-                                         " " + unit + ", found " + (d ? fmt_num(*d) : std::string("a non-number")));
-  }
-  return *d;
+// The options, in the one options layer (core/io/options.hpp).
+std::span<const OptionSpec> retention_option_specs() {
+  static const std::vector<OptionSpec> specs = {
+      {"dry_run", OptionType::kBool, false, "count what would be dropped, change nothing"},
+      {"now", OptionType::kNumber, NoValue{}, "the instant keep_days counts back from (default: the current time)",
+       kMinStartTime, kMaxStartTime, "s"},
+      {"keep_days", OptionType::kNumber, NoValue{}, "a one-off keep_days for every crossing", 0, 1e6, "days"},
+      {"batch_size", OptionType::kInteger, static_cast<double>(kDefaultBatch), "recordings dropped per transaction",
+       1, 100000},
+  };
+  return specs;
 }
 
 RetentionOptions parse_options(const Call& call) {
@@ -65,28 +69,14 @@ RetentionOptions parse_options(const Call& call) {
   o.now = static_cast<double>(std::chrono::duration_cast<std::chrono::seconds>(
                                   std::chrono::system_clock::now().time_since_epoch()).count());
   if (!call.has(0)) return o;
-  std::vector<JsonMember> members;
-  const Status s = parse_flat_json_object(call.text(0, "options_json"), members);
+  Options options;
+  const Status s = railcm::parse_options(call.text(0, "options_json"), retention_option_specs(), options);
   if (!s.ok()) call.fail_arg(0, "options_json", s.message());
-  for (const JsonMember& m : members) {
-    if (m.key == "dry_run") {
-      const auto* b = std::get_if<bool>(&m.value);
-      if (!b) call.fail_arg(0, "options_json", "\"dry_run\" must be true or false");
-      o.dry_run = *b;
-    } else if (m.key == "now") {
-      o.now = number_option(call, m, kMinStartTime, kMaxStartTime, "s (Unix time)");
-    } else if (m.key == "keep_days") {
-      o.one_off_keep_days = true;
-      o.keep_days = number_option(call, m, 0, 1e6, "days");
-    } else if (m.key == "batch_size") {
-      const double b = number_option(call, m, 1, 100000, "recordings");
-      if (b != std::floor(b)) call.fail_arg(0, "options_json", "\"batch_size\" must be a whole number, found " + fmt_num(b));
-      o.batch = static_cast<long long>(b);
-    } else {
-      call.fail_arg(0, "options_json", "unknown key \"" + m.key +
-                                           "\" (known: dry_run, now, keep_days, batch_size)");
-    }
-  }
+  o.dry_run = options.boolean("dry_run");
+  if (options.given("now")) o.now = options.number("now");
+  o.one_off_keep_days = options.given("keep_days");
+  if (o.one_off_keep_days) o.keep_days = options.number("keep_days");
+  o.batch = options.integer("batch_size");
   return o;
 }
 
