@@ -4,6 +4,8 @@
 // recording check against the same numbers (docs/database.md, "Limits").
 #pragma once
 
+#include <string>
+
 namespace railcm {
 
 // Samples in one recording: 2^22, 35 min at 2 kHz, 16 MiB as float32. A train passage over a
@@ -16,5 +18,13 @@ inline constexpr double kMaxStartTime = 4102444800.0;
 // Sampling rate of a stored recording, Hz: what sleeper accelerometer loggers use, with margin.
 inline constexpr double kMinSampleRate = 100.0;
 inline constexpr double kMaxSampleRate = 100000.0;
+
+inline bool start_time_within_limits(double t) { return t >= kMinStartTime && t < kMaxStartTime; }
+
+// "holds N samples, above the maximum recording length of 4194304": the one wording of the limit.
+inline std::string over_recording_limit(long long samples) {
+  return "holds " + std::to_string(samples) + " samples, above the maximum recording length of " +
+         std::to_string(kMaxRecordingSamples);
+}
 
 }  // namespace railcm

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "core/format.hpp"
 #include "core/recording_limits.hpp"
 #include "core/version.hpp"
+#include "ext/passage_sql.hpp"
 #include "ext/sql_exec.hpp"
 
 namespace railcm::ext {
@@ -282,7 +282,7 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   }
   // Only passages within the time limits take part: a row with a time in milliseconds or
   // 1e308 is its own failure (cm_refresh flags it), never a reason to walk centuries of days.
-  const std::string in_range = "t_start >= " + fmt_num(kMinStartTime) + " AND t_start < " + fmt_num(kMaxStartTime);
+  const std::string in_range = start_time_within_limits_sql("t_start");
   Statement span(call, db, "SELECT min(t_start), max(t_start) FROM passages WHERE " + in_range);
   span.step();
   if (rules.empty() || sqlite3_column_type(span.get(), 0) == SQLITE_NULL) return counts;
@@ -293,9 +293,9 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   // until a refresh has computed it. Evaluated without it, the day would be done for good.
   Statement pending(call, db,
                     "SELECT min(p.t_start) FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
-                    "WHERE (m.passage_id IS NULL OR m.method_version < ?1) AND p." + in_range +
-                    " AND NOT (m.passage_id IS NOT NULL AND (SELECT typeof(q.accel) = 'null' FROM passages AS q "
-                    "WHERE q.passage_id = p.passage_id))");  // dropped: stays as it is
+                    "WHERE (m.passage_id IS NULL OR m.method_version < ?1) AND " +
+                        start_time_within_limits_sql("p.t_start") +
+                    " AND NOT (m.passage_id IS NOT NULL AND " + kRecordingDropped + ")");  // dropped: stays as it is
   sqlite3_bind_int(pending.get(), 1, kMethodVersion);
   pending.step();
   const bool held_back = sqlite3_column_type(pending.get(), 0) != SQLITE_NULL;
@@ -311,7 +311,7 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
     Statement state(call, db, "SELECT max(evaluated_until) FROM alert_state");
     if (state.step() && sqlite3_column_type(state.get(), 0) != SQLITE_NULL) {
       const double until = sqlite3_column_double(state.get(), 0);
-      if (until >= kMinStartTime && until < kMaxStartTime) from = until;  // else written by hand: start again
+      if (start_time_within_limits(until)) from = until;  // else written by hand: start again
     }
   }
   const std::vector<double> instants = evaluation_instants(call, db, rules, in_range, from, last_complete,

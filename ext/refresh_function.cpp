@@ -31,6 +31,7 @@
 #include "core/version.hpp"
 #include "ext/alert_evaluation.hpp"
 #include "ext/functions.hpp"
+#include "ext/passage_sql.hpp"
 #include "ext/refresh_lock.hpp"
 #include "ext/sql_exec.hpp"
 
@@ -205,7 +206,7 @@ class PassageReader {
     job.t_start = sqlite3_column_double(r, 1);
     job.input.fs = sqlite3_column_double(r, 2);
     job.input.range_g = sqlite3_column_double(r, 3);
-    if (!numeric_time || !(job.t_start >= kMinStartTime && job.t_start < kMaxStartTime)) {
+    if (!numeric_time || !start_time_within_limits(job.t_start)) {
       return "t_start = " + (numeric_time ? fmt_num(job.t_start) : std::string("a non-number")) +
              " is outside the Unix seconds from 1990-01-01 (" + fmt_num(kMinStartTime) + ") to 2100-01-01 (" +
              fmt_num(kMaxStartTime) + "); a time in milliseconds or microseconds since 1970 lies outside";
@@ -220,15 +221,11 @@ class PassageReader {
     if (type != "blob") return "accel is " + type + ", not a BLOB of float32 samples";
     const long long bytes = sqlite3_column_int64(r, 6);
     if (bytes / 4 > kMaxRecordingSamples) {
-      return "accel holds " + std::to_string(bytes / 4) + " samples, above the maximum recording length of " +
-             std::to_string(kMaxRecordingSamples);
+      return "accel " + over_recording_limit(bytes / 4);
     }
     return {};
   }
 
- public:
-
- private:
   Statement read_;
 };
 
@@ -253,7 +250,7 @@ class BatchWriter {
       const PassageMetrics& m = job.metrics;
       const std::string failure =
           !job.decode_error.empty() ? job.decode_error
-          : job.out_of_memory       ? "out of memory computing " + std::to_string(job.accel_samples) + " samples"
+          : job.out_of_memory       ? out_of_memory_computing(job.accel_samples)
                                     : job.error;
       sqlite3_stmt* w = write_.get();
       write_.reset();
@@ -504,8 +501,8 @@ AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
   {
     Statement days(call, db,
                    "SELECT DISTINCT p.crossing_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day FROM passages AS p "
-                   "JOIN passage_metrics AS m USING (passage_id) WHERE p.t_start >= " + fmt_num(kMinStartTime) +
-                   " AND p.t_start < " + fmt_num(kMaxStartTime) + " AND NOT EXISTS (SELECT 1 FROM crossing_daily AS d "
+                   "JOIN passage_metrics AS m USING (passage_id) WHERE " + start_time_within_limits_sql("p.t_start") +
+                   " AND NOT EXISTS (SELECT 1 FROM crossing_daily AS d "
                    "WHERE d.crossing_id = p.crossing_id AND d.day = CAST(p.t_start / 86400 AS INTEGER) * 86400)");
     while (days.step()) {
       missing.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(days.get(), 0)),
@@ -537,12 +534,10 @@ void cm_refresh(Call& call) {
     // for rows with an 8 s recording: 0.12 s for a year) instead of a covering index (0.006 s).
     // A passage whose recording was dropped keeps the metrics it has: it cannot be computed
     // again, by a newer method or any other (counted in the summary).
-    // The recording is looked at only for a passage that has (older) metrics, by its rowid, so
-    // that the list still comes from a covering index and not from every row of the table.
+    // The recording is looked at only for a passage that has (older) metrics (kRecordingDropped).
     Statement pending(call, db,
-                      "SELECT p.passage_id, m.passage_id IS NOT NULL AND (SELECT typeof(q.accel) = 'null' "
-                      "FROM passages AS q WHERE q.passage_id = p.passage_id) "
-                      "FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
+                      std::string("SELECT p.passage_id, m.passage_id IS NOT NULL AND ") + kRecordingDropped +
+                      " FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
                       "WHERE m.passage_id IS NULL OR m.method_version < ?1");
     sqlite3_bind_int(pending.get(), 1, kMethodVersion);
     while (pending.step()) {

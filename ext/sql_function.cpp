@@ -144,8 +144,7 @@ Vec Call::signal(int i, const char* name) const {
   }
   const auto bytes = static_cast<size_t>(sqlite3_value_bytes(argv_[i]));
   if (bytes / 4 > static_cast<size_t>(kMaxRecordingSamples)) {
-    fail_arg(i, name, "holds " + std::to_string(bytes / 4) + " samples, above the maximum recording length of " +
-                          std::to_string(kMaxRecordingSamples), SQLITE_TOOBIG);
+    fail_arg(i, name, over_recording_limit(static_cast<long long>(bytes / 4)), SQLITE_TOOBIG);
   }
   Vec out;
   const std::string error = decode_float32(sqlite3_value_blob(argv_[i]), bytes, out);
@@ -198,8 +197,7 @@ std::string_view Call::blob(int i, const char* name) const {
 
 void Call::result_signal(const Vec& samples) const {
   if (samples.size() > kMaxRecordingSamples) {
-    fail("result holds " + std::to_string(samples.size()) + " samples, above the maximum recording length of " +
-             std::to_string(kMaxRecordingSamples), SQLITE_TOOBIG);
+    fail("result " + over_recording_limit(samples.size()), SQLITE_TOOBIG);
   }
   std::vector<unsigned char> bytes;
   const std::string error = encode_float32(samples, bytes);

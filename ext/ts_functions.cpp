@@ -74,8 +74,7 @@ void ts_from_int16(Call& call) {
     call.fail_arg(0, "blob", "invalid int16 BLOB length: must be divisible by 2, found " + std::to_string(bytes.size()));
   }
   if (bytes.size() / 2 > static_cast<size_t>(kMaxRecordingSamples)) {
-    call.fail_arg(0, "blob", "holds " + std::to_string(bytes.size() / 2) + " samples, above the maximum recording length of " +
-                                 std::to_string(kMaxRecordingSamples), SQLITE_TOOBIG);
+    call.fail_arg(0, "blob", over_recording_limit(static_cast<long long>(bytes.size() / 2)), SQLITE_TOOBIG);
   }
   Vec samples(static_cast<Eigen::Index>(bytes.size() / 2));
   for (Eigen::Index i = 0; i < samples.size(); ++i) {

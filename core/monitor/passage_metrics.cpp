@@ -1,7 +1,5 @@
 #include "core/monitor/passage_metrics.hpp"
 
-#include "core/signal/memory_events.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -14,6 +12,7 @@
 #include "core/monitor/saturation.hpp"
 #include "core/monitor/train_layout.hpp"
 #include "core/monitor/train_speed.hpp"
+#include "core/signal/memory_events.hpp"
 #include "core/signal/zero_phase.hpp"
 
 namespace railcm {
@@ -34,27 +33,7 @@ double peak_in(const Vec& x, Eigen::Index first, Eigen::Index i0, Eigen::Index i
   return i1 > i0 ? x.segment(i0 - first, i1 - i0).cwiseAbs().maxCoeff() : NAN;
 }
 
-}  // namespace
-
-namespace {
-
-Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m);
-
-}  // namespace
-
-// A step that could not have its memory fails the passage, whatever the step made of it.
-Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
-  const unsigned long long before = out_of_memory_events();
-  const Status s = compute(accel, in, m);
-  if (out_of_memory_events() != before || s.kind() == Status::Kind::kOutOfMemory) {
-    m = PassageMetrics();
-    return Status::OutOfMemory("out of memory computing " + std::to_string(accel.size()) + " samples");
-  }
-  return s;
-}
-
-namespace {
-
+// The chain; compute_passage_metrics below judges its use of memory.
 Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
   m = PassageMetrics();
   if (!(in.fs > 0) || !std::isfinite(in.fs)) return Status::Error("fs = " + fmt_num(in.fs) + " Hz must be > 0");
@@ -176,5 +155,16 @@ Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
 }
 
 }  // namespace
+
+// A step that could not have its memory fails the passage, whatever the step made of it.
+Status compute_passage_metrics(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
+  const unsigned long long before = out_of_memory_events();
+  const Status s = compute(accel, in, m);
+  if (out_of_memory_events() != before || s.kind() == Status::Kind::kOutOfMemory) {
+    m = PassageMetrics();
+    return Status::OutOfMemory(out_of_memory_computing(accel.size()));
+  }
+  return s;
+}
 
 }  // namespace railcm

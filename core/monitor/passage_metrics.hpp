@@ -54,6 +54,11 @@ struct PassageMetrics {
   bool used_known_speed = false, used_known_window = false;
 };
 
+// The failure of a passage whose chain could not have its memory.
+inline std::string out_of_memory_computing(Eigen::Index samples) {
+  return "out of memory computing " + std::to_string(samples) + " samples";
+}
+
 // Never fails on a bad recording: what cannot be had stays empty and a flag says why.
 // Fails only on bad parameters (fs, range_g, λ) — a caller's error, not the data's.
 Status compute_passage_metrics(ConstVecRef accel, const PassageInput& input, PassageMetrics& metrics);

@@ -47,10 +47,6 @@ bool room_for_fftw(int n) {
   return true;
 }
 bool room_to_execute(int n) { return n < kProbeFromLength || room_for_fftw(n); }
-bool has_room_for_planner() {
-  if (!room_for_fftw(1 << 20)) throw std::bad_alloc();  // 16 MiB + 1 MiB
-  return true;
-}
 
 struct Plans {
   fftw_plan forward = nullptr;   // r2c, out of place
@@ -69,7 +65,10 @@ class PlanCache {
   // FFTW's planner and the wisdom take a few MiB on first use, through the aborting allocator:
   // without room for a generous 16 MiB the cache is not made (std::bad_alloc; made on a later
   // call that has the room).
-  PlanCache() : wisdom_loaded_(has_room_for_planner() && fftw_import_wisdom_from_string(kFftwWisdom) != 0) {}
+  PlanCache() {
+    if (!room_for_fftw(1 << 20)) throw std::bad_alloc();  // 16 MiB + 1 MiB
+    wisdom_loaded_ = fftw_import_wisdom_from_string(kFftwWisdom) != 0;
+  }
   bool wisdom_loaded() const { return wisdom_loaded_; }
   // Returns the plans for length n, creating them on first use. The pointer stays valid for
   // the life of the cache (plans are never evicted).
@@ -94,7 +93,7 @@ class PlanCache {
   }
 
  private:
-  bool wisdom_loaded_;
+  bool wisdom_loaded_ = false;
   std::mutex mutex_;
   std::unordered_map<int, std::unique_ptr<Plans>> plans_;
 };
