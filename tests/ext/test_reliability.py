@@ -377,6 +377,31 @@ class ReliabilityTest(unittest.TestCase):
         print("\n  refresh SIGKILLs: %d, %d of them inside a write transaction (refresh %.2f s)"
               % (kills, inside, duration))
 
+    def killed_run_resumes_to_the_same(self, fresh, start, stored, seed, attempts, timeout, check_whole):
+        """Runs start(db) to its end on fresh('<name>-whole.db'), timed; then, on a second fresh
+        database, kills runs at seeded moments (kill_at_seeded_moments, over the whole run's
+        length), finishes with one more run, and asserts that database intact and stored(db)
+        equal to the whole run's. Returns (kills, kills inside a write transaction, seconds)."""
+        name = self.id().rsplit(".", 1)[1]
+        whole = fresh(name + "-whole.db")
+        began = time.monotonic()
+        proc = start(whole)
+        proc.communicate(timeout=timeout)
+        duration = time.monotonic() - began
+        self.assertEqual(proc.returncode, 0)
+        expected = stored(whole)
+        self.assertTrue(check_whole(expected), expected)
+        db = fresh(name + "-killed.db")
+        kills, inside = kill_at_seeded_moments(lambda: start(db), db + "-shm", seed, attempts, lambda: duration)
+        proc = start(db)
+        proc.communicate(timeout=timeout)
+        self.assertEqual(proc.returncode, 0)
+        check = sqlite3.connect(db)
+        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        check.close()
+        self.assertEqual(stored(db), expected)
+        return kills, inside, duration
+
     def test_killed_ingest_resumes_to_the_same_passages(self):
         folder = os.path.join(self.tmp, "recordings")
         os.makedirs(folder, exist_ok=True)
@@ -409,23 +434,8 @@ class ReliabilityTest(unittest.TestCase):
             conn.close()
             return out
 
-        whole = empty("ingest-whole.db")
-        start = time.monotonic()
-        proc = ingest(whole)
-        proc.communicate(timeout=300)
-        duration = time.monotonic() - start
-        self.assertEqual(proc.returncode, 0)
-        expected = stored(whole)
-        self.assertEqual(len(expected), len(rows))
-        db = empty("ingest-killed.db")
-        kills, inside = kill_at_seeded_moments(lambda: ingest(db), db + "-shm", 1225, 10, lambda: duration)
-        proc = ingest(db)
-        proc.communicate(timeout=300)
-        self.assertEqual(proc.returncode, 0)
-        check = sqlite3.connect(db)
-        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
-        check.close()
-        self.assertEqual(stored(db), expected)
+        kills, inside, duration = self.killed_run_resumes_to_the_same(
+            empty, ingest, stored, seed=1225, attempts=10, timeout=300, check_whole=lambda out: len(out) == len(rows))
         self.assertGreater(kills, 3)
         print("\n  ingest SIGKILLs: %d, %d of them inside a write transaction (ingest %.2f s)" % (kills, inside, duration))
 
@@ -455,23 +465,8 @@ class ReliabilityTest(unittest.TestCase):
             conn.close()
             return out
 
-        whole = queue("worker-whole.db")
-        start = time.monotonic()
-        proc = worker(whole)
-        proc.communicate(timeout=600)
-        duration = time.monotonic() - start
-        self.assertEqual(proc.returncode, 0)
-        expected = stored(whole)
-        self.assertEqual(len(expected[0]), 6)
-        db = queue("worker-killed.db")
-        kills, inside = kill_at_seeded_moments(lambda: worker(db), db + "-shm", 2512, 8, lambda: duration)
-        proc = worker(db)
-        proc.communicate(timeout=600)
-        self.assertEqual(proc.returncode, 0)
-        check = sqlite3.connect(db)
-        self.assertEqual(check.execute("PRAGMA integrity_check").fetchone()[0], "ok")
-        check.close()
-        self.assertEqual(stored(db), expected)
+        kills, inside, duration = self.killed_run_resumes_to_the_same(
+            queue, worker, stored, seed=2512, attempts=8, timeout=600, check_whole=lambda out: len(out[0]) == 6)
         self.assertGreater(kills, 2)
         print("\n  worker SIGKILLs: %d, %d of them inside a write transaction (requests %.2f s)"
               % (kills, inside, duration))
