@@ -18,6 +18,7 @@ FS = 2000.0
 # required, and its kind ('scalar', 'table' or 'aggregate'). Names as in docs/functions.md.
 FUNCTIONS = [
     ("railcm_version", [], 0, "scalar"),
+    ("railcm_limits", [], 0, "scalar"),
     ("ts_from_json", [("json", "json")], 1, "scalar"),
     ("ts_to_json", [("signal", "signal")], 1, "scalar"),
     ("ts_from_csv", [("csv", "csv"), ("column", "column")], 1, "scalar"),
@@ -615,6 +616,7 @@ class NoSchema(SqlTestCase):
         ("mbs_calibrate", "SELECT mbs_calibrate('NOMINAL')"),
         ("mbs_process_requests", "SELECT mbs_process_requests()"),
         ("cm_refresh", "SELECT cm_refresh()"),
+        ("cm_retention", "SELECT cm_retention('{\"keep_days\": 1}')"),
     ]
 
     def test_each_names_the_table_and_the_remedy(self):
@@ -655,6 +657,7 @@ class InsideAWritingStatement(unittest.TestCase):
             ("geo_import_scan", "geo_import_scan('X', 0, '/nonexistent.ply')"),
             ("geo_store_nominal_crossing", "geo_store_nominal_crossing('N')"),
             ("cm_refresh", "cm_refresh()"),
+            ("cm_retention", "cm_retention('{\"keep_days\": 0}')"),
             ("railcm_migrate", "railcm_migrate()"),
             ("mbs_reference", "mbs_reference('X')"),
             ("mbs_calibrate", "mbs_calibrate('X')"),
