@@ -70,14 +70,14 @@ list(FILTER RAILCM_SYNTH_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
 if(RAILCM_SYNTH_SOURCES)
   add_library(railcm_synth STATIC ${RAILCM_SYNTH_SOURCES})
   target_include_directories(railcm_synth PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(railcm_synth PUBLIC Eigen3::Eigen railcm_signal)
+  target_link_libraries(railcm_synth PUBLIC Eigen3::Eigen railcm_signal railcm_monitor)
   file(GLOB RAILCM_SYNTH_MAINS CONFIGURE_DEPENDS fixtures/synth/*_main.cpp)
   foreach(main ${RAILCM_SYNTH_MAINS})
     get_filename_component(name ${main} NAME_WE)
     string(REPLACE "_main" "" name ${name})
     string(REPLACE "_" "-" name ${name})
     add_executable(${name} ${main})
-    target_link_libraries(${name} PRIVATE railcm_synth railcm_core PkgConfig::SQLITE3)
+    target_link_libraries(${name} PRIVATE railcm_synth railcm_core railcm_catalogue_store PkgConfig::SQLITE3)
   endforeach()
 endif()
 
@@ -111,6 +111,13 @@ string(APPEND sql_text "};\ninline constexpr const char* kViewsSql = R\"railcm_s
 file(CONFIGURE OUTPUT ${RAILCM_SQL_HEADER} CONTENT "${sql_text}")
 # Their contents too (the glob sees only files added or removed).
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sql/views.sql ${RAILCM_MIGRATIONS})
+
+# The train catalogue's reader, for programs that link SQLite itself (the synthesizer, benchmarks).
+add_library(railcm_catalogue_store STATIC ext/train_catalogue_store.cpp)
+target_compile_definitions(railcm_catalogue_store PRIVATE RAILCM_SQLITE_DIRECT)
+target_include_directories(railcm_catalogue_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(railcm_catalogue_store PUBLIC railcm_monitor PkgConfig::SQLITE3)
 
 # ext/: the loadable SQLite extension railcm.so (entry point sqlite3_railcm_init).
 file(GLOB RAILCM_EXT_SOURCES CONFIGURE_DEPENDS ext/*.cpp)

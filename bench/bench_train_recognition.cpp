@@ -1,0 +1,45 @@
+// bench_train_recognition: the train recogniser on mixed traffic (fixtures/synth/
+// recognition_trial.hpp): every catalogue type --per-type times, and a third as many near misses
+// and novel trains each, synthesized with seed --seed. Prints the confusion matrix, the share
+// recognised right, the share of foreign trains read 'unknown', the worst speed error and the
+// recogniser's CPU time per passage. Asserts nothing.
+//   bench_train_recognition [--per-type N] [--seed S]
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "ext/train_catalogue_store.hpp"
+#include "fixtures/synth/recognition_trial.hpp"
+
+int main(int argc, char** argv) {
+  int per_type = 300;
+  unsigned long long seed = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--per-type") && i + 1 < argc) per_type = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
+    else {
+      std::fprintf(stderr, "usage: bench_train_recognition [--per-type N] [--seed S]\n");
+      return 2;
+    }
+  }
+  const auto catalogue = railcm::ext::shipped_train_catalogue();
+  railcm::synth::RecognitionTrial trial;
+  const railcm::Status s = railcm::synth::run_recognition_trial(*catalogue, per_type, seed, trial);
+  if (!s.ok()) {
+    std::fprintf(stderr, "bench_train_recognition: %s\n", s.message().c_str());
+    return 1;
+  }
+  std::printf("%s", railcm::synth::confusion_table(*catalogue, trial).c_str());
+  for (const std::string& miss : trial.misses) std::printf("  %s\n", miss.c_str());
+  const int passages = trial.catalogue_passages + trial.foreign_passages;
+  std::printf("catalogue trains recognised right: %d / %d = %.2f %% (target >= 99 %%)\n", trial.catalogue_right,
+              trial.catalogue_passages, 100.0 * trial.catalogue_right / trial.catalogue_passages);
+  std::printf("foreign trains read 'unknown':     %d / %d = %.2f %% (target >= 99 %%)\n", trial.foreign_unknown,
+              trial.foreign_passages, 100.0 * trial.foreign_unknown / trial.foreign_passages);
+  std::printf("worst speed error of a recognised passage: %.3f %% (target <= 1 %%); %d passages beyond 1 %%\n",
+              100 * trial.worst_speed_error, trial.speeds_off);
+  std::printf("recogniser CPU time: %.3f ms per passage over %d passages\n", 1e3 * trial.seconds_recognising / passages,
+              passages);
+  return 0;
+}

@@ -1,0 +1,97 @@
+// Which train passed, and how fast: the passage's axles matched against a train catalogue.
+//
+// 1. Axles, on a speed ladder. The recording's quasi-static band (deformation wavelengths 20 m
+//    to 1.5 m, below the crossing impacts) is made for kLadderTop, kLadderTop / kLadderStep, ...
+//    m/s; in each, the axle pulses are the local maxima that reach kAxleShare of the typical
+//    pulse, their times refined between samples, and only speeds within kLadderStep^±½ of the
+//    band's own are read from them. Once a type is found, its axles are found again in the band
+//    made for its own speed and read again.
+// 2. The pattern. Read along a speed profile, the axle times give distances between neighbouring
+//    axles; a train type predicts them (within a vehicle, and from one vehicle's last axle to
+//    the next one's first). Dynamic programming over the type's axle slots (every vehicle of
+//    every group, units either way round, and for groups of up to 12 vehicles the count so far)
+//    finds the reading of the axles as consecutive slots that fits best; the recording may start
+//    or end mid-train where it shows less than kMinEndClearance of quiet track. Speeds tried:
+//    each of the type's neighbour distances over the first and the middle axle interval.
+// 3. The speed. Along a reading each axle's position in the train is known; position against
+//    time is fitted by a quadratic (a speed change within the passage) and the reading read
+//    again along the fit. It is accepted when the fit's distances between bogie centres are
+//    within kGapToleranceFixed + kGapToleranceShare × d of the type's, and within each bogie
+//    within kWheelbaseToleranceFixed + kWheelbaseToleranceShare × d (the overlap of two axles'
+//    pulses pulls their peaks together or apart; the pull cancels in the bogie's centre). The
+//    speed is the fit's mean over the recorded axles.
+// 4. The verdict. No type accepted: 'unknown'. More than one: the best, when its RMS centre
+//    distance error is below kAmbiguityRatio times the next type's; else 'unknown' (ambiguous).
+//    An unknown train has no speed.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/monitor/bogie_detection.hpp"
+#include "core/monitor/train_catalogue.hpp"
+#include "core/status.hpp"
+
+namespace railcm {
+
+// The speed ladder: quasi-static bands made for kLadderTop, kLadderTop / kLadderStep, ... m/s.
+inline constexpr double kLadderTop = 90.0;
+inline constexpr double kLadderStep = 1.5;
+inline constexpr double kLadderOverlap = 1.03;
+inline constexpr double kAxleShare = 0.3;       // of the 75th percentile of the pulse heights
+// An accepted reading's neighbour distances are within kGapToleranceFixed + kGapToleranceShare × d.
+inline constexpr double kGapToleranceFixed = 0.15;  // m
+inline constexpr double kGapToleranceShare = 0.008;
+inline constexpr double kWheelbaseToleranceFixed = 0.1;  // m, within a bogie
+inline constexpr double kWheelbaseToleranceShare = 0.1;
+inline constexpr double kAmbiguityRatio = 0.5;
+inline constexpr int kMinRecognisedAxles = 6;
+// Quiet travel before the first (after the last) axle that shows the train's end, m: more than
+// any gap between neighbouring axles of a catalogue vehicle.
+inline constexpr double kMinEndClearance = 16.0;
+
+struct AxleReading {
+  double time = 0;     // s
+  int vehicle = 0;     // 0 = the first vehicle in time whose axles the recording holds
+  int vehicle_type = 0;  // index into TrainCatalogue::vehicles()
+  bool reversed = false;  // the vehicle runs rear end first (relative to its listing)
+  int axle = 0;        // index into its vehicle type's axles (as listed)
+  double position = 0; // m along the train from the first recorded axle
+};
+
+struct TrainRecognition {
+  std::string train_type = "unknown";
+  int train_index = -1;            // into TrainCatalogue::trains(), or -1
+  std::optional<double> speed;     // m/s, mean over the recorded axles; none when unknown
+  double speed_change = 0;         // relative change of speed from the first to the last axle
+  int vehicles = 0;                // vehicles with an axle in the recording
+  double confidence = 0;           // 0..1: 1 - RMS distance error over its tolerance
+  double rms_error = 0;            // m, of the neighbour distances
+  bool ambiguous = false;          // more than one type fits about as well
+  bool starts_in_view = false;     // the recording shows quiet track before the first axle
+  bool ends_in_view = false;       // ... and after the last
+  std::vector<double> axle_times;  // s, as detected
+  std::vector<AxleReading> axles;  // the accepted reading, when recognised
+  std::string note;                // why unknown
+};
+
+// duration: the recording's length in s. Never fails on a bad recording (it is 'unknown');
+// fails only when the detection signal is unusable (too short for the filters).
+Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& catalogue, TrainRecognition& out);
+
+// The bogies of a recognised reading (axles of one vehicle closer than kMaxBogieWheelbase form a
+// bogie; an axle alone is a bogie of its own), for the reconstruction's at-rest points.
+inline constexpr double kMaxBogieWheelbase = 4.0;  // m
+std::vector<BogiePassage> recognised_bogies(const TrainRecognition& r, const TrainCatalogue& catalogue);
+
+// The reference bogie's passage (its centre and 10 m of travel around it) of the first vehicle of
+// the type's reference_vehicle in time whose bogie the recording holds whole; none when the type
+// has no reference bogie or the recording holds none. Where the reference vehicle has the
+// geometry of another vehicle of its formation (the X2's driving trailer and its coaches), the
+// axles cannot tell which one it is: then only a bogie at an end of the train that the recording
+// shows counts (the X2's cabin-car bogie at the end opposite the power car).
+std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const TrainCatalogue& catalogue,
+                                            double duration);
+
+}  // namespace railcm
