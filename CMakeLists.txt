@@ -124,6 +124,14 @@ target_include_directories(railcm PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # GCC 12 reports a false maybe-uninitialized inside std::variant<..., std::string> copies.
 target_compile_options(railcm PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
+# readers/: railcm-read, the HDF5 and WAV reader that scripts/railcm-ingest runs as a process of
+# its own (docs/readers.md); libhdf5 and libsndfile are linked into nothing else.
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+file(GLOB RAILCM_READER_SOURCES CONFIGURE_DEPENDS readers/*.cpp)
+add_executable(railcm-read ${RAILCM_READER_SOURCES})
+target_link_libraries(railcm-read PRIVATE railcm_io PkgConfig::HDF5 PkgConfig::SNDFILE)
+
 enable_testing()
 add_subdirectory(tests)
 # Geometry tests use the fixture generator; the 7 x 19 simulation study (tests/core/geo/*.cc, not
