@@ -40,6 +40,11 @@ foreach(dir ${module_dirs})
   endif()
 endforeach()
 
+# The HDF5 writer of tests/ext/test_readers.py (the files it writes hold values the test chose).
+add_executable(railcm-test-hdf5 readers/write_hdf5_main.cpp)
+target_link_libraries(railcm-test-hdf5 PRIVATE PkgConfig::HDF5)
+set_target_properties(railcm-test-hdf5 PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
 # SQL-level tests: every tests/ext/*.sql prints only lines equal to 1; tests/ext/test_*.py use
 # Debian's python3 with numpy and SciPy as oracles. Both load the built railcm.so.
 set(RAILCM_PYTHON /usr/bin/python3)
