@@ -2,7 +2,7 @@
 demo's own density (8 passages per crossing per day over 90 days, 4320 passages) with the alert
 rules of sql/alert_rules.sql as they are. The degrading crossing is the one the schedule
 (fixtures/synth/demo_schedule.csv) wears and repairs; the VAD 131-like crossing is named by the
-catalogue (degradation 1).
+crossings' condition (fixtures/synth/crossing_condition.csv, degradation 1).
   - the degrading crossing raises an alert after its wear begins and before the repair, which
     closes after the repair; none of its alerts is open at the end;
   - the VAD 131-like crossing ranks worst;
@@ -23,7 +23,7 @@ from railcm_test_util import SOURCE_DIR
 
 MAKE_DEMO = os.path.join(SOURCE_DIR, "fixtures", "make-demo-db")
 SCHEDULE = os.path.join(SOURCE_DIR, "fixtures", "synth", "demo_schedule.csv")
-CATALOGUE = os.path.join(SOURCE_DIR, "fixtures", "crossings.csv")
+CONDITION = os.path.join(SOURCE_DIR, "fixtures", "synth", "crossing_condition.csv")
 EPOCH = 1767225600.0  # fleet_plan.hpp kPlanEpoch
 DAY = 86400.0
 PER_DAY, DAYS = 8, 90
@@ -53,9 +53,9 @@ class DemoOutcomeTest(unittest.TestCase):
         cls.wear_start_t = EPOCH + max(float(p["day"]) for p in points
                                        if float(p["degradation"]) == start_value and not p["intervention"]
                                        and float(p["day"]) < float(repairs[0]["day"])) * DAY
-        catalogue = read_csv(CATALOGUE)
-        cls.vad131 = max(catalogue, key=lambda r: float(r["degradation"]))["crossing_id"]
-        cls.healthy = sorted(r["crossing_id"] for r in catalogue if r["crossing_id"] not in (cls.degrading, cls.vad131))
+        condition = read_csv(CONDITION)
+        cls.vad131 = max(condition, key=lambda r: float(r["degradation"]))["crossing_id"]
+        cls.healthy = sorted(r["crossing_id"] for r in condition if r["crossing_id"] not in (cls.degrading, cls.vad131))
         cls.dbs = {}
         for seed in SEEDS:
             db = os.path.join(cls.tmp, "demo-%d.db" % seed)

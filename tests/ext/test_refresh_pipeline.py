@@ -61,11 +61,8 @@ class RefreshPipelineTest(unittest.TestCase):
         subprocess.run(["sqlite3", "-bail", cls.fresh, ".load " + EXT[:-3],
                         ".read " + os.path.join(SOURCE_DIR, "sql", "schema.sql"),
                         ".read " + os.path.join(SOURCE_DIR, "sql", "alert_rules.sql"),
-                        ".import --csv " + os.path.join(SOURCE_DIR, "fixtures", "crossings.csv") + " crossings_csv",
-                        "INSERT INTO crossings (crossing_id, design, direction, sensor_range_g, fs, sensor_offset, "
-                        "line_speed) SELECT crossing_id, design, direction, sensor_range_g, fs_hz, sensor_offset_m, "
-                        "line_speed_mps FROM crossings_csv",
-                        "DROP TABLE crossings_csv"], check=True, capture_output=True, timeout=120)
+                        ".import --csv --skip 1 " + CROSSINGS_CSV + " crossings"], check=True, capture_output=True,
+                       timeout=120)
         subprocess.run([os.path.join(SOURCE_DIR, "scripts", "railcm-ingest"), cls.fresh,
                         os.path.join(out, "manifest.csv")], check=True, capture_output=True, timeout=300,
                        env=dict(os.environ, RAILCM_EXT=EXT))

@@ -78,10 +78,7 @@ class ReliabilityTest(unittest.TestCase):
     def setUpClass(cls):
         cls.tmp = tempfile.mkdtemp(prefix="railcm-reliability-")
         cls.clean = os.path.join(cls.tmp, "clean.db")
-        done = shell(cls.clean, ".read " + SCHEMA, ".read " + RULES, ".import --csv %s crossings_csv" % CROSSINGS_CSV,
-                     "INSERT INTO crossings (crossing_id, design, direction, sensor_range_g, fs, sensor_offset, line_speed) "
-                     "SELECT crossing_id, design, direction, sensor_range_g, fs_hz, sensor_offset_m, line_speed_mps "
-                     "FROM crossings_csv; DROP TABLE crossings_csv;")
+        done = shell(cls.clean, ".read " + SCHEMA, ".read " + RULES, ".import --csv --skip 1 %s crossings" % CROSSINGS_CSV)
         assert done.returncode == 0, done.stderr
         rows = synth_passages(12, 20261225)
         conn = sqlite3.connect(cls.clean)

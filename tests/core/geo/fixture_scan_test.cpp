@@ -1,6 +1,6 @@
 // The scanner-like generator and the fixture crossings: scans as issue 5 asks for them
 // (rotation <= 5 deg per axis, noise 0.035 mm, outliers, >= 5 % holes, 1.8-2.7 m long) and the
-// degraded panels ranked as in the paper, with the severities of fixtures/crossings.csv.
+// degraded panels ranked as in the paper, with the severities of fixtures/synth/crossing_condition.csv.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -60,10 +60,10 @@ TEST(FixtureScan, NoiseRotationHolesAndOutliersAsSpecified) {
   EXPECT_NEAR(double(scan.outliers) / double(scan.cloud.size()), spec.outlier_share, 0.3 * spec.outlier_share);
 }
 
-// fixtures/crossings.csv: crossing_id -> degradation (the synthesizer's ranking).
+// fixtures/synth/crossing_condition.csv: crossing_id -> degradation (the synthesizer's ranking).
 std::map<std::string, double> catalogue_severities() {
   std::string path = __FILE__;
-  path = path.substr(0, path.rfind("/tests/")) + "/fixtures/crossings.csv";
+  path = path.substr(0, path.rfind("/tests/")) + "/fixtures/synth/crossing_condition.csv";
   std::ifstream in(path);
   std::map<std::string, double> out;
   std::string line;
@@ -91,7 +91,7 @@ TEST(FixtureScan, SevenCrossingsRankedAsInThePaper) {
   EXPECT_EQ(list[0].id, "NOMINAL");
   EXPECT_EQ(list[0].severity, 0.0);
   const auto severities = catalogue_severities();
-  ASSERT_EQ(severities.size(), 6u) << "fixtures/crossings.csv not found or changed";
+  ASSERT_EQ(severities.size(), 6u) << "fixtures/synth/crossing_condition.csv not found or changed";
   std::map<std::string, double> difference;
   for (const FixtureCrossing& c : list) {
     const double length = c.scan.x_end - c.scan.x_begin;

@@ -1,4 +1,5 @@
-// fixtures/crossings.csv against the paper's Table 1 and section 7, and the loader's errors.
+// fixtures/crossings.csv and fixtures/synth/crossing_condition.csv against the paper's Table 1
+// and section 7, and the loader's errors.
 #include "fixtures/synth/crossing_catalogue.hpp"
 
 #include <gtest/gtest.h>
@@ -71,26 +72,53 @@ TEST(CrossingCatalogue, HoldsThePapersSixPanels) {
 
 TEST(CrossingCatalogue, ErrorsNameTheLineAndColumn) {
   const std::string header =
-      "crossing_id,location,name,design,ratio,direction,radius_m,installed_year,sensor_range_g,"
-      "fs_hz,sensor_offset_m,line_speed_mps,degradation,support\n";
+      "crossing_id,location,name,design,ratio,direction,radius,installed_year,sensor_range_g,"
+      "fs,sensor_offset,line_speed\n";
   std::vector<CrossingFixture> cs;
   Status st = parse_crossings("id,name\n", "x.csv", cs);
   ASSERT_FALSE(st.ok());
   EXPECT_NE(st.message().find("x.csv:1: header"), std::string::npos) << st.message();
-  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,facing,1200,2014,100,2000,0.5,fast,1,stiff\n", "x.csv", cs);
+  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,facing,1200,2014,100,2000,0.5,fast\n", "x.csv", cs);
   ASSERT_FALSE(st.ok());
-  EXPECT_NE(st.message().find("x.csv:2: line_speed_mps = 'fast'"), std::string::npos) << st.message();
-  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,sideways,1200,2014,100,2000,0.5,40,1,stiff\n", "x.csv", cs);
+  EXPECT_NE(st.message().find("x.csv:2: line_speed = 'fast'"), std::string::npos) << st.message();
+  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,sideways,1200,2014,100,2000,0.5,40\n", "x.csv", cs);
   ASSERT_FALSE(st.ok());
   EXPECT_NE(st.message().find("direction"), std::string::npos) << st.message();
-  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,facing,1200,2014,100,2000,0.5,40,1\n", "x.csv", cs);
+  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,facing,1200,2014,100,2000,0.5,40,1,stiff\n", "x.csv", cs);
   ASSERT_FALSE(st.ok());
-  EXPECT_NE(st.message().find("13 fields"), std::string::npos) << st.message();
-  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,facing,1200,2014,100,2000,0.5,40,1,stiff\r\n", "x.csv", cs);
+  EXPECT_NE(st.message().find("14 fields"), std::string::npos) << st.message();
+  st = parse_crossings(header + "A,L,N,S49,1:18.5,facing,1200,2014,100,2000,0.5,40\n", "x.csv", cs);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("x.csv:2: design = 'S49' is not EV-60E or UIC60"), std::string::npos) << st.message();
+  st = parse_crossings(header + "A,L,N,UIC60,1:18.5,facing,1200,2014,100,2000,0.5,40\r\n"
+                                "B,L,N,EV-60E,1:18.5,facing,1200,2014,100,2000,0.5,40\n", "x.csv", cs);
   ASSERT_TRUE(st.ok()) << st.message();
-  ASSERT_EQ(cs.size(), 1u);
+  ASSERT_EQ(cs.size(), 2u);
   EXPECT_EQ(cs[0].support, "stiff");
+  EXPECT_EQ(cs[1].support, "soft");
+  // The condition file: one row per crossing, no other.
+  st = parse_crossing_condition("crossing_id,degradation\nA,0.5\n", "c.csv", cs);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("c.csv: no row for crossing 'B'"), std::string::npos) << st.message();
+  st = parse_crossing_condition("crossing_id,degradation\nA,0.5\nB,0.1\nC,1\n", "c.csv", cs);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("c.csv:4: crossing_id = 'C' is not among the crossings"), std::string::npos)
+      << st.message();
+  st = parse_crossing_condition("crossing_id,degradation\nA,-1\nB,0.1\n", "c.csv", cs);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("c.csv:2: degradation = '-1' is not a number from 0"), std::string::npos)
+      << st.message();
+  st = parse_crossing_condition("crossing_id,degradation\nB,0.25\nA,0.5\n", "c.csv", cs);
+  ASSERT_TRUE(st.ok()) << st.message();
+  EXPECT_EQ(cs[0].degradation, 0.5);
+  EXPECT_EQ(cs[1].degradation, 0.25);
   EXPECT_FALSE(load_crossings("/nonexistent/crossings.csv", cs).ok());
+  // A crossings file without its condition file beside it is refused, naming that file.
+  st = load_crossings(catalogue_path(), cs, "/nonexistent/crossing_condition.csv");
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("/nonexistent/crossing_condition.csv"), std::string::npos) << st.message();
+  EXPECT_EQ(condition_path_for("fixtures/crossings.csv"), "fixtures/synth/crossing_condition.csv");
+  EXPECT_EQ(condition_path_for("crossings.csv"), "synth/crossing_condition.csv");
 }
 
 }  // namespace
