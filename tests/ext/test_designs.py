@@ -92,8 +92,8 @@ class MigrationKeepsViewsTest(unittest.TestCase):
                              "installed_year, sensor_range_g, fs, sensor_offset, line_speed) VALUES "
                              "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                              (r["crossing_id"], r["location"], r["name"], r["design"], r["direction"],
-                              float(r["radius_m"]), int(r["installed_year"]), float(r["sensor_range_g"]),
-                              float(r["fs_hz"]), float(r["sensor_offset_m"]), float(r["line_speed_mps"])))
+                              float(r["radius"]), int(r["installed_year"]), float(r["sensor_range_g"]),
+                              float(r["fs"]), float(r["sensor_offset"]), float(r["line_speed"])))
         for k, r in enumerate(synth_passages(4, 1111)):
             conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel) VALUES (?, ?, ?, ?)",
                          (r["crossing_id"], T0 + (k // 6) * 43200 + (k % 6) * 600, r["fs"], r["accel"]))

@@ -37,7 +37,7 @@ def make_db(path):
         for r in csv.DictReader(f):
             conn.execute("INSERT INTO crossings (crossing_id, design, direction, sensor_offset, line_speed) "
                          "VALUES (?, ?, ?, ?, ?)", (r["crossing_id"], r["design"], r["direction"],
-                                                    float(r["sensor_offset_m"]), float(r["line_speed_mps"])))
+                                                    float(r["sensor_offset"]), float(r["line_speed"])))
     return conn
 
 
