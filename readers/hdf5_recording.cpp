@@ -75,7 +75,8 @@ const Element* element_of(hid_t type) {
 // Every component of the path must be a hard link: a soft link may point anywhere and an
 // external link would open another file.
 Status hard_links_only(hid_t file, const std::string& path) {
-  if (path.empty() || path[0] != '/') return Status::Error("--dataset = " + quoted_excerpt(path) + " is not an absolute path such as /accel");
+  if (path.empty() || path[0] != '/')
+    return Status::Error("--dataset = " + quoted_excerpt(path) + " is not an absolute path such as /accel");
   size_t at = 1;
   while (at <= path.size()) {
     size_t next = path.find('/', at);
@@ -88,9 +89,11 @@ Status hard_links_only(hid_t file, const std::string& path) {
       return Status::Error("has no " + quoted_excerpt(prefix));
     }
     H5L_info_t info;
-    if (H5Lget_info(file, prefix.c_str(), &info, H5P_DEFAULT) < 0) return failed("cannot read the link " + quoted_excerpt(prefix));
+    if (H5Lget_info(file, prefix.c_str(), &info, H5P_DEFAULT) < 0)
+      return failed("cannot read the link " + quoted_excerpt(prefix));
     if (info.type != H5L_TYPE_HARD) {
-      return Status::Error("links " + quoted_excerpt(prefix) + (info.type == H5L_TYPE_EXTERNAL ? " to another file" : " by name") +
+      return Status::Error("links " + quoted_excerpt(prefix) +
+                           (info.type == H5L_TYPE_EXTERNAL ? " to another file" : " by name") +
                            ": only plain (hard) links are followed");
     }
     at = next + 1;
@@ -108,7 +111,8 @@ herr_t root_link(hid_t group, const char* name, const H5L_info_t* info, void* cl
   if (++scan->links > 10000) return 1;  // a damaged group may claim any number of links
   if (info->type != H5L_TYPE_HARD) return 0;
   Handle object(H5Oopen(group, name, H5P_DEFAULT), H5Oclose);
-  if (object.ok() && H5Iget_type(object.get()) == H5I_DATASET) scan->datasets.push_back(std::string("/") + name);
+  if (object.ok() && H5Iget_type(object.get()) == H5I_DATASET)
+    scan->datasets.push_back(std::string("/") + name);
   H5Eclear2(H5E_DEFAULT);
   return 0;
 }
@@ -122,7 +126,8 @@ Status only_root_dataset(hid_t file, std::string& path) {
     path = scan.datasets[0];
     return Status::Ok();
   }
-  if (scan.datasets.empty()) return Status::Error("has no dataset at its root: --dataset names the recording's");
+  if (scan.datasets.empty())
+    return Status::Error("has no dataset at its root: --dataset names the recording's");
   std::string names;
   for (size_t i = 0; i < scan.datasets.size() && i < 5; ++i) names += (i ? ", " : "") + scan.datasets[i];
   return Status::Error("has " + std::to_string(scan.datasets.size()) + " datasets at its root (" + names +
@@ -144,7 +149,8 @@ Status storage_is_plain(hid_t dataset, const std::string& path) {
     unsigned flags = 0, config = 0;
     size_t n = 0;
     char name[64] = "";
-    const H5Z_filter_t id = H5Pget_filter2(plist.get(), static_cast<unsigned>(i), &flags, &n, nullptr, sizeof name, name, &config);
+    const H5Z_filter_t id = H5Pget_filter2(plist.get(), static_cast<unsigned>(i), &flags, &n, nullptr,
+                                           sizeof name, name, &config);
     if (id != H5Z_FILTER_DEFLATE && id != H5Z_FILTER_SHUFFLE && id != H5Z_FILTER_FLETCHER32) {
       return Status::Error("compresses " + path + " with filter " + std::to_string(id) +
                            ": only deflate, shuffle and fletcher32 are read");
@@ -214,6 +220,36 @@ Status sampling_rate(hid_t file, const std::string& path, hid_t dataset, const R
   return Status::Ok();
 }
 
+// libhdf5 reads storage never written as the fill value: a logger's unwritten dataset would
+// pass for a recording of zeros. Chunks are counted (H5Dget_space_status compares the bytes
+// stored with the uncompressed size, so a compressed dataset would look partly written).
+Status fully_written(hid_t dataset, const std::string& path, int rank, const hsize_t* dims) {
+  Handle plist(H5Dget_create_plist(dataset), H5Pclose);
+  if (!plist.ok()) return failed("cannot read how " + path + " is stored");
+  bool whole = false;
+  if (H5Pget_layout(plist.get()) == H5D_CHUNKED) {
+    hsize_t chunk[2] = {1, 1};
+    Handle space(H5Dget_space(dataset), H5Sclose);  // 1.10 takes no H5S_ALL here
+    hsize_t stored = 0;
+    if (H5Pget_chunk(plist.get(), rank, chunk) != rank || chunk[0] < 1 || chunk[rank - 1] < 1 ||
+        H5Dget_num_chunks(dataset, space.get(), &stored) < 0) {
+      return failed("cannot count the chunks of " + path);
+    }
+    hsize_t expected = 1;
+    for (int k = 0; k < rank; ++k) expected *= (dims[k] + chunk[k] - 1) / chunk[k];
+    whole = stored == expected;
+  } else {
+    H5D_space_status_t allocated = H5D_SPACE_STATUS_ERROR;
+    if (H5Dget_space_status(dataset, &allocated) < 0)
+      return failed("cannot read how much of " + path + " is stored");
+    whole = allocated == H5D_SPACE_STATUS_ALLOCATED;
+  }
+  if (!whole)
+    return Status::Error("stores " + path +
+                         " without data, or only in part: samples never written are not read");
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status read_hdf5(const std::string& data, const ReadRequest& request, ChannelSamples& out) {
@@ -245,7 +281,8 @@ Status read_hdf5(const std::string& data, const ReadRequest& request, ChannelSam
   if (!type.ok()) return failed("cannot read the type of " + path);
   const Element* element = element_of(type.get());
   if (!element) {
-    return Status::Error("stores " + path + " as a type other than 8-, 16- or 32-bit integers or IEEE float32/float64");
+    return Status::Error("stores " + path +
+                         " as a type other than 8-, 16- or 32-bit integers or IEEE float32/float64");
   }
   Handle space(H5Dget_space(dataset.get()), H5Sclose);
   if (!space.ok()) return failed("cannot read the shape of " + path);
@@ -255,7 +292,8 @@ Status read_hdf5(const std::string& data, const ReadRequest& request, ChannelSam
                          " dimensions: 1 (samples) or 2 (samples x channels) are read");
   }
   hsize_t dims[2] = {0, 1};
-  if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0) return failed("cannot read the shape of " + path);
+  if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0)
+    return failed("cannot read the shape of " + path);
   if (dims[0] < 1) return Status::Error("stores no samples in " + path);
   if (dims[0] > static_cast<hsize_t>(kMaxRecordingSamples)) {
     return Status::TooLarge(path + " " + over_recording_limit(static_cast<long long>(dims[0])));
@@ -270,6 +308,7 @@ Status read_hdf5(const std::string& data, const ReadRequest& request, ChannelSam
                          (channels > 1 ? "s" : "") + ": channel " + std::to_string(request.channel) +
                          " is not among them");
   }
+  RAILCM_RETURN_IF_ERROR(fully_written(dataset.get(), path, rank, dims));
   const hsize_t start[2] = {0, static_cast<hsize_t>(request.channel - 1)};
   const hsize_t count[2] = {dims[0], 1};
   if (H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr) < 0) {

@@ -97,14 +97,16 @@ int run(int argc, char** argv) {
       char* end = nullptr;
       errno = 0;
       const long long channel = std::strtoll(value, &end, 10);
-      if (*value == '\0' || *end != '\0' || errno != 0 || channel < 1 || channel > railcm::readers::kMaxChannels) {
+      if (*value == '\0' || *end != '\0' || errno != 0 || channel < 1 ||
+          channel > railcm::readers::kMaxChannels) {
         return usage("--channel = " + railcm::quoted_excerpt(value) + " is not a channel number from 1 to " +
                      std::to_string(railcm::readers::kMaxChannels));
       }
       request.channel = channel;
     } else if (arg == "--scale" || arg == "--offset") {
       double& target = arg == "--scale" ? scale : offset;
-      if (!parse_finite(value, target)) return usage(arg + " = " + railcm::quoted_excerpt(value) + " is not a finite number");
+      if (!parse_finite(value, target))
+        return usage(arg + " = " + railcm::quoted_excerpt(value) + " is not a finite number");
     } else {
       return usage("unknown option " + railcm::quoted_excerpt(arg));
     }
@@ -116,10 +118,12 @@ int run(int argc, char** argv) {
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (ext == ".h5" || ext == ".hdf5" || ext == ".he5") format = "hdf5";
     if (ext == ".wav") format = "wav";
-    if (format.empty()) return usage("'" + file + "': --format is needed (the name ends neither in .h5, .hdf5 nor .wav)");
+    if (format.empty())
+      return usage("'" + file + "': --format is needed (the name ends neither in .h5, .hdf5 nor .wav)");
   }
   if (format == "wav" && !request.dataset.empty()) return usage("--dataset applies to hdf5 files only");
-  if (format == "wav" && !request.rate_attribute.empty()) return usage("--rate-attribute applies to hdf5 files only");
+  if (format == "wav" && !request.rate_attribute.empty())
+    return usage("--rate-attribute applies to hdf5 files only");
 
   const auto fail = [&](const std::string& message) {
     std::fprintf(stderr, "railcm-read: '%s' %s\n", file.c_str(), message.c_str());
@@ -149,16 +153,18 @@ int run(int argc, char** argv) {
     if (scale != 1.0) v *= scale;
     if (offset != 0.0) v += offset;
     if (!std::isfinite(v)) {
-      return fail("sample " + std::to_string(i + 1) + " of channel " + std::to_string(request.channel) + " is " +
-                  railcm::fmt_num(stored) + (std::isfinite(stored) ? ", not finite after scale and offset" : ": not finite"));
+      return fail("sample " + std::to_string(i + 1) + " of channel " + std::to_string(request.channel) +
+                  " is " + railcm::fmt_num(stored) +
+                  (std::isfinite(stored) ? ", not finite after scale and offset" : ": not finite"));
     }
   }
-  std::string header = "{\"format\": " + json_string(format) + ", \"type\": " + json_string(samples.type) +
-                       ", \"channels\": " + std::to_string(samples.channels) +
-                       ", \"channel\": " + std::to_string(request.channel) +
-                       ", \"samples\": " + std::to_string(samples.values.size()) +
-                       ", \"fs\": " + (samples.has_fs ? exact(samples.fs) : std::string("null")) +
-                       ", \"fs_from\": " + (samples.has_fs ? json_string(samples.fs_from) : std::string("null")) + "}\n";
+  std::string header =
+      "{\"format\": " + json_string(format) + ", \"type\": " + json_string(samples.type) +
+      ", \"channels\": " + std::to_string(samples.channels) +
+      ", \"channel\": " + std::to_string(request.channel) +
+      ", \"samples\": " + std::to_string(samples.values.size()) +
+      ", \"fs\": " + (samples.has_fs ? exact(samples.fs) : std::string("null")) +
+      ", \"fs_from\": " + (samples.has_fs ? json_string(samples.fs_from) : std::string("null")) + "}\n";
   bool ok = write_all(header.data(), header.size());
   // Little-endian float64, whatever this machine's byte order.
   constexpr size_t kBlock = 8192;
@@ -168,7 +174,8 @@ int run(int argc, char** argv) {
     for (size_t k = 0; k < n; ++k) {
       uint64_t bits;
       std::memcpy(&bits, &samples.values[i + k], 8);
-      for (int b = 0; b < 8; ++b) buf[k * 8 + static_cast<size_t>(b)] = static_cast<unsigned char>(bits >> (8 * b));
+      for (int b = 0; b < 8; ++b)
+        buf[k * 8 + static_cast<size_t>(b)] = static_cast<unsigned char>(bits >> (8 * b));
     }
     ok = write_all(buf, n * 8);
   }

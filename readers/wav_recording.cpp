@@ -16,7 +16,9 @@ struct Memory {
   sf_count_t pos;
 };
 
-sf_count_t mem_length(void* user) { return static_cast<sf_count_t>(static_cast<Memory*>(user)->data->size()); }
+sf_count_t mem_length(void* user) {
+  return static_cast<sf_count_t>(static_cast<Memory*>(user)->data->size());
+}
 
 sf_count_t mem_seek(sf_count_t offset, int whence, void* user) {
   auto* m = static_cast<Memory*>(user);
@@ -123,7 +125,8 @@ Status read_wav(const std::string& data, const ReadRequest& request, ChannelSamp
     if ((info.format & SF_FORMAT_SUBMASK) == s.code) subtype = &s;
   }
   if (!subtype) {
-    return Status::Error("holds samples of a kind other than PCM 16, 24 or 32-bit integers or 32/64-bit floats");
+    return Status::Error(
+        "holds samples of a kind other than PCM 16, 24 or 32-bit integers or 32/64-bit floats");
   }
   if (info.channels < 1 || info.channels > kMaxChannels) {
     return Status::Error("has " + std::to_string(info.channels) + " channels, not from 1 to " +
@@ -136,13 +139,15 @@ Status read_wav(const std::string& data, const ReadRequest& request, ChannelSamp
   }
   const long long frame_bytes = channels * subtype->bytes;
   if (declared != kUnknown && declared % static_cast<uint64_t>(frame_bytes) != 0) {
-    return Status::Error("has a data chunk of " + std::to_string(declared) + " bytes, not a whole number of " +
-                         std::to_string(frame_bytes) + "-byte frames (truncated?)");
+    return Status::Error("has a data chunk of " + std::to_string(declared) +
+                         " bytes, not a whole number of " + std::to_string(frame_bytes) +
+                         "-byte frames (truncated?)");
   }
   if (info.frames < 1) return Status::Error("holds no samples");
   if (info.frames > kMaxRecordingSamples) return Status::TooLarge(over_recording_limit(info.frames));
   const long long frames = info.frames;
-  if (declared != kUnknown && static_cast<uint64_t>(frames) != declared / static_cast<uint64_t>(frame_bytes)) {
+  if (declared != kUnknown &&
+      static_cast<uint64_t>(frames) != declared / static_cast<uint64_t>(frame_bytes)) {
     return Status::Error("holds " + std::to_string(frames) + " frames where its data chunk declares " +
                          std::to_string(declared / static_cast<uint64_t>(frame_bytes)));
   }
@@ -163,8 +168,8 @@ Status read_wav(const std::string& data, const ReadRequest& request, ChannelSamp
       got = sf_readf_int(file.get(), ints.data(), want);
       for (sf_count_t i = 0; i < got; ++i) {
         // Arithmetic shift of a left-justified value: the stored integer, exactly.
-        out.values.push_back(static_cast<double>(ints[static_cast<size_t>(i) * static_cast<size_t>(channels) + c] >>
-                                                 subtype->shift));
+        out.values.push_back(static_cast<double>(
+            ints[static_cast<size_t>(i) * static_cast<size_t>(channels) + c] >> subtype->shift));
       }
     } else {
       doubles.resize(static_cast<size_t>(want * channels));

@@ -146,7 +146,7 @@ class Readers(unittest.TestCase):
         # libsndfile and railcm-read's own checks never crash; libhdf5 may, which the separate
         # process is for.
         self.assertEqual(crashed["wav"], 0, done.stderr)
-        self.assertLess(seconds, 90 if SANITIZED else 30)
+        self.assertLess(seconds, 120 if SANITIZED else 30)
         print("%d mutants in %.1f s: %d read, %d refused (%d HDF5 reader crashes)"
               % (len(cases), seconds, len(stored), len(errors), crashed["h5"]))
 

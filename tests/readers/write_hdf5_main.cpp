@@ -2,6 +2,7 @@
 // sample railcm-read must give back. Commands, applied in order:
 //   dataset PATH TYPE ROWS COLUMNS RAW [deflate]  values from the file RAW (little-endian TYPE,
 //                                                 row after row); COLUMNS 0: a 1-D dataset
+//   unwritten PATH TYPE ROWS                      a 1-D dataset created and never written
 //   attr PATH NAME TYPE VALUE                     a scalar attribute on the object PATH
 //   elink PATH FILE TARGET                        an external link (to another file)
 //   slink PATH TARGET                             a soft link
@@ -41,10 +42,10 @@ Types types_of(std::string name) {
     hid_t le, be;
     size_t size;
   };
-  const Row rows[] = {{"i8", H5T_STD_I8LE, H5T_STD_I8BE, 1},         {"u8", H5T_STD_U8LE, H5T_STD_U8BE, 1},
-                      {"i16", H5T_STD_I16LE, H5T_STD_I16BE, 2},     {"u16", H5T_STD_U16LE, H5T_STD_U16BE, 2},
-                      {"i32", H5T_STD_I32LE, H5T_STD_I32BE, 4},     {"u32", H5T_STD_U32LE, H5T_STD_U32BE, 4},
-                      {"i64", H5T_STD_I64LE, H5T_STD_I64BE, 8},     {"f32", H5T_IEEE_F32LE, H5T_IEEE_F32BE, 4},
+  const Row rows[] = {{"i8", H5T_STD_I8LE, H5T_STD_I8BE, 1},     {"u8", H5T_STD_U8LE, H5T_STD_U8BE, 1},
+                      {"i16", H5T_STD_I16LE, H5T_STD_I16BE, 2},  {"u16", H5T_STD_U16LE, H5T_STD_U16BE, 2},
+                      {"i32", H5T_STD_I32LE, H5T_STD_I32BE, 4},  {"u32", H5T_STD_U32LE, H5T_STD_U32BE, 4},
+                      {"i64", H5T_STD_I64LE, H5T_STD_I64BE, 8},  {"f32", H5T_IEEE_F32LE, H5T_IEEE_F32BE, 4},
                       {"f64", H5T_IEEE_F64LE, H5T_IEEE_F64BE, 8}};
   for (const Row& r : rows) {
     if (name == r.name) return {be ? r.be : r.le, r.le, r.size};
@@ -96,6 +97,15 @@ int main(int argc, char** argv) {
       H5Pclose(dcpl);
       H5Sclose(space);
       i += deflate ? 7 : 6;
+    } else if (command == "unwritten") {
+      const hsize_t rows = std::stoull(arg(3));
+      const hid_t space = H5Screate_simple(1, &rows, nullptr);
+      const hid_t ds = H5Dcreate2(file, arg(1).c_str(), types_of(arg(2)).file, space, lcpl, H5P_DEFAULT,
+                                  H5P_DEFAULT);
+      if (ds < 0) die("cannot create " + arg(1));
+      H5Dclose(ds);
+      H5Sclose(space);
+      i += 4;
     } else if (command == "attr") {
       const std::string path = arg(1), name = arg(2), type = arg(3), value = arg(4);
       const hid_t object = H5Oopen(file, path.c_str(), H5P_DEFAULT);
@@ -119,7 +129,8 @@ int main(int argc, char** argv) {
       H5Oclose(object);
       i += 5;
     } else if (command == "elink") {
-      check(H5Lcreate_external(arg(2).c_str(), arg(3).c_str(), file, arg(1).c_str(), lcpl, H5P_DEFAULT), "elink");
+      check(H5Lcreate_external(arg(2).c_str(), arg(3).c_str(), file, arg(1).c_str(), lcpl, H5P_DEFAULT),
+            "elink");
       i += 4;
     } else if (command == "slink") {
       check(H5Lcreate_soft(arg(2).c_str(), file, arg(1).c_str(), lcpl, H5P_DEFAULT), "slink");
