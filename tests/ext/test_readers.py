@@ -164,7 +164,7 @@ class Readers(unittest.TestCase):
             f.write("accel\n1.5\n-2\n")
         rows = [{"file": "a.wav", "fs": ""}, {"file": "b.csv", "fs": "2000"}]
         for body, phrase in (("exec sleep 30", "did not finish reading this wav file within 1 s"),
-                             ("kill -SEGV $$", "was ended by SIGSEGV"),
+                             ("kill -KILL $$", "was ended by SIGKILL"),
                              ("echo 'railcm-read: disk on fire' >&2; exit 1", "wav file disk on fire")):
             with self.subTest(reader=body):
                 sub = os.path.join(folder, str(abs(hash(body))))
