@@ -296,7 +296,8 @@ Status read_hdf5(const std::string& data, const ReadRequest& request, ChannelSam
     return failed("cannot read the shape of " + path);
   if (dims[0] < 1) return Status::Error("stores no samples in " + path);
   if (dims[0] > static_cast<hsize_t>(kMaxRecordingSamples)) {
-    return Status::TooLarge(path + " " + over_recording_limit(static_cast<long long>(dims[0])));
+    return Status::TooLarge("stores " + path + ", which " +
+                            over_recording_limit(static_cast<long long>(dims[0])));
   }
   if (dims[1] < 1 || dims[1] > static_cast<hsize_t>(kMaxChannels)) {
     return Status::Error("stores " + path + " with " + std::to_string(dims[1]) + " channels, not from 1 to " +
