@@ -201,6 +201,8 @@ def refused_cases(folder, tool, rng):
        rate_attribute="Fs_custom")
     h5("rate_high.h5", [one, ("attr", "/", "SamplingRate", "f64", "1e6")], "outside [100, 100000] Hz")
     h5("channels_column.h5", [one], "does not apply to hdf5 files", channels="2")
+    h5("relative.h5", [one], "column dataset = accel is not a path from the file's root", dataset="accel")
+    h5("channel65.h5", [one], "column channel = 65 is more than the 64 channels", channel="65")
     h5("unwritten.h5", [("unwritten", "/accel", "i16", "100")], "stores /accel without data, or only in part")
     h5("too_long.h5", [("dataset", "/accel", "i8", np.zeros((1 << 22) + 1, dtype=np.int8), "deflate")],
        "above the maximum recording length of 4194304")
