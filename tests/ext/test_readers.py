@@ -163,15 +163,15 @@ class Readers(unittest.TestCase):
         with open(os.path.join(folder, "b.csv"), "w") as f:
             f.write("accel\n1.5\n-2\n")
         rows = [{"file": "a.wav", "fs": ""}, {"file": "b.csv", "fs": "2000"}]
-        for body, phrase in (("exec sleep 30", "did not finish reading this wav file within 1 s"),
+        for k, (body, phrase) in enumerate((("exec sleep 30", "did not finish reading this wav file within 1 s"),
                              ("kill -KILL $$", "was ended by SIGKILL"),
-                             ("echo 'railcm-read: disk on fire' >&2; exit 1", "wav file disk on fire")):
+                             ("echo 'railcm-read: disk on fire' >&2; exit 1", "wav file disk on fire"))):
             with self.subTest(reader=body):
-                sub = os.path.join(folder, str(abs(hash(body))))
+                sub = os.path.join(folder, "run%d" % k)
                 os.mkdir(sub)
                 for name in ("a.wav", "b.csv"):
                     shutil.copy(os.path.join(folder, name), sub)
-                reader = self.stand_in_reader(folder, "reader%d" % len(os.listdir(folder)), body)
+                reader = self.stand_in_reader(folder, "reader%d" % k, body)
                 manifest = os.path.join(sub, "manifest.csv")
                 logger_files.write_manifest(manifest, rows)
                 start = time.monotonic()
