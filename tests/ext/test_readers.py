@@ -122,7 +122,9 @@ class Readers(unittest.TestCase):
     def test_mutated_files_are_refused_or_read_never_hang(self):
         folder = self.folder("fuzz")
         rng = np.random.default_rng(11)
-        cases = logger_files.fuzz_cases(folder, WRITER, rng, n=300)
+        # Half as many under the sanitizers, whose reader starts about five times slower: the
+        # Release run reads all 300, and this keeps the file's CI time near a minute in all.
+        cases = logger_files.fuzz_cases(folder, WRITER, rng, n=150 if SANITIZED else 300)
         done, errors, stored, seconds = ingest(folder, cases, "--reader-timeout", "10", timeout=600)
         self.assertIn(done.returncode, (0, 1), done.stderr[-2000:])
         self.assertNotIn("Traceback", done.stderr)
