@@ -62,9 +62,11 @@ void make(sqlite3* db, int crossings, int years, int per_day) {
   const long long last_day = 1767139200;  // 2025-12-31T00:00:00Z
   const long long days = 365LL * years;
   exec(db, "WITH RECURSIVE d(k) AS (SELECT 0 UNION ALL SELECT k + 1 FROM d WHERE k + 1 < " + std::to_string(days) +
-               ") INSERT INTO crossing_daily (crossing_id, day, passages, saturated, comparable, speed_mean, "
-               "c_u_mean, c_u_median, c_u_p95, c_v_mean, c_v_median, c_v_p95, c_a_mean, c_a_median, c_a_p95, peak_u_mean) "
-               "SELECT c.crossing_id, " + std::to_string(last_day) + " - k * 86400, " + std::to_string(per_day) +
+               ") INSERT INTO crossing_daily (crossing_id, sensor_id, train_type, day, passages, saturated, comparable, "
+               "speed_mean, c_u_mean, c_u_median, c_u_p95, c_v_mean, c_v_median, c_v_p95, c_a_mean, c_a_median, c_a_p95, "
+               "peak_u_mean) "
+               "SELECT c.crossing_id, c.primary_sensor_id, 'X2', " + std::to_string(last_day) + " - k * 86400, " +
+               std::to_string(per_day) +
                ", abs(random()) % 3, " + std::to_string(per_day * 6 / 10) +
                ", c.line_speed, 2e-5, 2e-5, 3e-5, 0.01 + (abs(random()) % 1000) * 1e-5, 0.01 + (abs(random()) % 1000) * 1e-5, "
                "0.02, 6, 6, 9, 8e-4 FROM crossings AS c, d ORDER BY c.crossing_id, k DESC");

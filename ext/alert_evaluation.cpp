@@ -6,6 +6,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/recording_limits.hpp"
@@ -24,6 +25,12 @@ struct Rule {
   std::string crossing, kind, metric, severity;
   double threshold, window, hysteresis, baseline;
   long long min_passages;
+  std::string type;  // the train type compared; empty: every train (silence and saturation only)
+};
+
+// Where a rule is evaluated: one sensor of one crossing.
+struct Target {
+  std::string crossing, sensor;
 };
 
 std::optional<double> median(std::vector<double> v) {
@@ -46,11 +53,11 @@ struct Evaluation {
   long long passages = 0;
 };
 
-// Rows of one crossing (t_start ascending) over a span of time: the comparable passages' values
+// Rows of one sensor and train type (t_start ascending) over a span of time: the comparable passages' values
 // of a metric, or every passage's saturated flag. Each day's window is a slice of the span,
 // instead of a query reading the same weeks of rows again every day (a year at 100 passages a
 // day: 2.5 million rows read for the default rules, against about 0.1 million). A slice holds
-// the rows the window's own query returns, in its order (the index on crossing_id, t_start), so
+// the rows the window's own query returns, in its order (the index on sensor_id, t_start), so
 // every value is the same.
 struct Series {
   double from = INFINITY, to = -INFINITY;  // holds every row with from < t_start <= to
@@ -73,13 +80,15 @@ class Evaluator {
   Evaluator(const Call& call, sqlite3* db, double longest_window_days)
       : call_(call), db_(db), span_back_(longest_window_days * kDay) {}
 
-  Evaluation evaluate(const Rule& rule, const std::string& crossing, double t) {
+  Evaluation evaluate(const Rule& rule, const Target& target, double t) {
+    const std::string& crossing = target.crossing;
+    const Key key{target.sensor, rule.type};
     Evaluation e;
     e.window_end = t;
     const double since = last_intervention(crossing, t);
     e.window_start = std::max(t - rule.window * kDay, since);
     if (rule.kind == "silence") {
-      const std::optional<double> last = last_passage(crossing, t);
+      const std::optional<double> last = last_passage(key, t);
       if (!last) return e;
       e.value = t - *last;
       e.window_start = *last;
@@ -87,7 +96,7 @@ class Evaluator {
     }
     if (rule.kind == "saturation") {
       e.window_start = t - rule.window * kDay;
-      const Series& s = saturation(crossing, e.window_start, t);
+      const Series& s = saturation(key, e.window_start, t);
       const auto [lo, hi] = s.slice(e.window_start, t);
       e.passages = hi - lo;
       double saturated = 0;  // as total(saturated): the flags are 0 and 1, summed exactly in any order
@@ -96,7 +105,7 @@ class Evaluator {
       return e;
     }
     std::vector<double> times, values;
-    window(rule.metric, crossing, e.window_start, t, times, values);
+    window(rule.metric, target, rule.type, e.window_start, t, times, values);
     e.passages = static_cast<long long>(values.size());
     if (e.passages < rule.min_passages) return e;
     if (rule.kind == "level") {
@@ -109,10 +118,10 @@ class Evaluator {
       for (size_t k = 0; k < times.size(); ++k) stt += (times[k] - mt) * (times[k] - mt), stv += (times[k] - mt) * (values[k] - mv);
       if (stt > 0) e.value = stv / stt * 30 * kDay;
     } else if (rule.kind == "baseline") {
-      const double base_start = std::isfinite(since) ? since : first_passage(crossing).value_or(t);
+      const double base_start = std::isfinite(since) ? since : first_passage(target.sensor).value_or(t);
       const double base_end = base_start + rule.baseline * kDay;
       if (e.window_start < base_end) return Evaluation{std::nullopt, e.window_start, t, 0};
-      const std::vector<double>& base_values = baseline(rule.metric, crossing, base_start, base_end);
+      const std::vector<double>& base_values = baseline(rule.metric, target, rule.type, base_start, base_end);
       const auto base = median(base_values);
       if (static_cast<long long>(base_values.size()) >= rule.min_passages && base && *base > 0) {
         e.value = *median(values) / *base;
@@ -122,11 +131,21 @@ class Evaluator {
   }
 
  private:
-  void bind(Statement& q, const std::string& crossing, double t0, double t1) {
+  using Key = std::pair<std::string, std::string>;  // sensor, train type (empty: every train)
+
+  // ?1 the sensor, ?2 and ?3 the times, ?4 the train type when the rule has one.
+  void bind(Statement& q, const Key& key, double t0, double t1) {
     q.reset();
-    sqlite3_bind_text(q.get(), 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(q.get(), 1, key.first.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_double(q.get(), 2, t0);
     sqlite3_bind_double(q.get(), 3, t1);
+    if (!key.second.empty()) sqlite3_bind_text(q.get(), 4, key.second.c_str(), -1, SQLITE_TRANSIENT);
+  }
+  // The passages of the key's sensor (alias p), and of its train type when it has one.
+  static std::string of_key(const Key& key) {
+    return key.second.empty() ? "p.sensor_id = ?1"
+                              : "p.sensor_id = ?1 AND EXISTS (SELECT 1 FROM passage_metrics AS k "
+                                "WHERE k.passage_id = p.passage_id AND k.train_type = ?4)";
   }
   double last_intervention(const std::string& crossing, double t) {
     Statement q(call_, db_, "SELECT max(t) FROM maintenance_log WHERE crossing_id = ?1 AND t <= ?2");
@@ -135,31 +154,30 @@ class Evaluator {
     q.step();
     return sqlite3_column_type(q.get(), 0) == SQLITE_NULL ? -INFINITY : sqlite3_column_double(q.get(), 0);
   }
-  std::optional<double> last_passage(const std::string& crossing, double t) {
-    Statement q(call_, db_, "SELECT max(t_start) FROM passages WHERE crossing_id = ?1 AND t_start <= ?2");
-    sqlite3_bind_text(q.get(), 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_double(q.get(), 2, t);
+  std::optional<double> last_passage(const Key& key, double t) {
+    Statement q(call_, db_, "SELECT max(p.t_start) FROM passages AS p WHERE " + of_key(key) + " AND p.t_start <= ?3");
+    bind(q, key, t, t);
     q.step();
     if (sqlite3_column_type(q.get(), 0) == SQLITE_NULL) return std::nullopt;
     return sqlite3_column_double(q.get(), 0);
   }
-  std::optional<double> first_passage(const std::string& crossing) {
-    Statement q(call_, db_, "SELECT min(t_start) FROM passages WHERE crossing_id = ?1");
-    sqlite3_bind_text(q.get(), 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
+  std::optional<double> first_passage(const std::string& sensor) {
+    Statement q(call_, db_, "SELECT min(t_start) FROM passages WHERE sensor_id = ?1");
+    sqlite3_bind_text(q.get(), 1, sensor.c_str(), -1, SQLITE_TRANSIENT);
     q.step();
     if (sqlite3_column_type(q.get(), 0) == SQLITE_NULL) return std::nullopt;
     return sqlite3_column_double(q.get(), 0);
   }
   // The comparable passages' times and values of `metric` with t0 < t_start <= t1 (a window
-  // ending at the evaluated instant t1), from the crossing's span.
-  void window(const std::string& metric, const std::string& crossing, double t0, double t1,
+  // ending at the evaluated instant t1), from the sensor's span.
+  void window(const std::string& metric, const Target& target, const std::string& type, double t0, double t1,
               std::vector<double>& times, std::vector<double>& values) {
-    Series& s = window_spans_[{metric, crossing}];
+    Series& s = window_spans_[{metric, target.sensor, type}];
     if (!s.covers(t0, t1)) {
       s = Series();
       s.from = std::min(t0, t1 - span_back_);
       s.to = t1 + kSpanSlackDays * kDay;
-      comparable(metric, crossing, s.from, s.to, s.times, s.values);
+      comparable(metric, target, type, s.from, s.to, s.times, s.values);
     }
     const auto [lo, hi] = s.slice(t0, t1);
     times.assign(s.times.begin() + lo, s.times.begin() + hi);
@@ -167,27 +185,29 @@ class Evaluator {
   }
   // The comparable values of the baseline period (t0, t1]: the same period for every day until
   // the next intervention, so read once for it.
-  const std::vector<double>& baseline(const std::string& metric, const std::string& crossing, double t0, double t1) {
-    Series& s = baseline_periods_[{metric, crossing}];
+  const std::vector<double>& baseline(const std::string& metric, const Target& target, const std::string& type,
+                                      double t0, double t1) {
+    Series& s = baseline_periods_[{metric, target.sensor, type}];
     if (s.from != t0 || s.to != t1) {
       s = Series();
-      comparable(metric, crossing, t0, t1, s.times, s.values);
+      comparable(metric, target, type, t0, t1, s.times, s.values);
       s.from = t0;
       s.to = t1;
     }
     return s.values;
   }
   // Every passage's saturated flag over a span holding (t0, t1].
-  const Series& saturation(const std::string& crossing, double t0, double t1) {
-    Series& s = saturation_spans_[crossing];
+  const Series& saturation(const Key& key, double t0, double t1) {
+    Series& s = saturation_spans_[key];
     if (!s.covers(t0, t1)) {
       s = Series();
       s.from = std::min(t0, t1 - span_back_);
       s.to = t1 + kSpanSlackDays * kDay;
       Statement q(call_, db_,
               "SELECT p.t_start, m.saturated FROM passages AS p JOIN passage_metrics AS m USING (passage_id) "
-              "WHERE p.crossing_id = ?1 AND p.t_start > ?2 AND p.t_start <= ?3 ORDER BY p.t_start");
-      bind(q, crossing, s.from, s.to);
+              "WHERE p.sensor_id = ?1 AND p.t_start > ?2 AND p.t_start <= ?3" +
+                  std::string(key.second.empty() ? "" : " AND m.train_type = ?4") + " ORDER BY p.t_start");
+      bind(q, key, s.from, s.to);
       while (q.step()) {
         s.times.push_back(sqlite3_column_double(q.get(), 0));
         s.values.push_back(sqlite3_column_double(q.get(), 1));
@@ -195,15 +215,31 @@ class Evaluator {
     }
     return s;
   }
-  void comparable(const std::string& metric, const std::string& crossing, double t0, double t1,
+  // The type's reference speed at the crossing, once per pair; none: nothing is comparable.
+  std::optional<double> reference_speed(const std::string& crossing, const std::string& type) {
+    const auto [at, added] = reference_speeds_.try_emplace({crossing, type});
+    if (added) {
+      Statement q(call_, db_, "SELECT " + reference_speed_sql("?1", "?2"));
+      sqlite3_bind_text(q.get(), 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(q.get(), 2, type.c_str(), -1, SQLITE_TRANSIENT);
+      q.step();
+      const double speed = sqlite3_column_double(q.get(), 0);
+      if (sqlite3_column_type(q.get(), 0) != SQLITE_NULL && speed > 0) at->second = speed;
+    }
+    return at->second;
+  }
+  void comparable(const std::string& metric, const Target& target, const std::string& type, double t0, double t1,
                   std::vector<double>& times, std::vector<double>& values) {
     if (!is_metric(metric)) call_.fail("alerts: unknown metric '" + metric + "'");
+    const std::optional<double> reference = reference_speed(target.crossing, type);
+    if (!reference) return;
     Statement q(call_, db_,
             "SELECT p.t_start, m." + metric + " FROM passages AS p JOIN passage_metrics AS m USING (passage_id) "
-            "JOIN crossings AS c USING (crossing_id) WHERE p.crossing_id = ?1 AND p.t_start > ?2 AND p.t_start <= ?3 "
-            "AND m.saturated = 0 AND m.train_type = 'X2' AND m." + metric + " IS NOT NULL AND c.line_speed > 0 "
-            "AND abs(m.speed / c.line_speed - 1) <= " + std::to_string(kComparableSpeedBand) + " ORDER BY p.t_start");
-    bind(q, crossing, t0, t1);
+            "WHERE p.sensor_id = ?1 AND p.t_start > ?2 AND p.t_start <= ?3 "
+            "AND m.saturated = 0 AND m.train_type = ?4 AND m." + metric + " IS NOT NULL "
+            "AND abs(m.speed / ?5 - 1) <= " + std::to_string(kComparableSpeedBand) + " ORDER BY p.t_start");
+    bind(q, {target.sensor, type}, t0, t1);
+    sqlite3_bind_double(q.get(), 5, *reference);
     while (q.step()) {
       times.push_back(sqlite3_column_double(q.get(), 0));
       values.push_back(sqlite3_column_double(q.get(), 1));
@@ -213,21 +249,34 @@ class Evaluator {
   const Call& call_;
   sqlite3* db_;
   const double span_back_;  // s
-  std::map<std::pair<std::string, std::string>, Series> window_spans_, baseline_periods_;  // by metric, crossing
-  std::map<std::string, Series> saturation_spans_;
+  std::map<std::tuple<std::string, std::string, std::string>, Series> window_spans_,
+      baseline_periods_;  // by metric, sensor, type
+  std::map<Key, Series> saturation_spans_;
+  std::map<std::pair<std::string, std::string>, std::optional<double>> reference_speeds_;  // by crossing, type
 };
 
 std::vector<Rule> load_rules(const Call& call, sqlite3* db) {
   std::vector<Rule> rules;
   Statement q(call, db,
           "SELECT rule_id, coalesce(crossing_id, ''), kind, coalesce(metric, ''), severity, threshold, window_days, "
-          "hysteresis, baseline_days, min_passages FROM alert_rules WHERE enabled ORDER BY rule_id");
+          "hysteresis, baseline_days, min_passages, train_type FROM alert_rules WHERE enabled ORDER BY rule_id");
   while (q.step()) {
     auto text = [&](int c) { return std::string(reinterpret_cast<const char*>(sqlite3_column_text(q.get(), c))); };
     rules.push_back({sqlite3_column_int64(q.get(), 0), text(1), text(2), text(3), text(4),
                      sqlite3_column_double(q.get(), 5), sqlite3_column_double(q.get(), 6),
                      sqlite3_column_double(q.get(), 7), sqlite3_column_double(q.get(), 8),
-                     sqlite3_column_int64(q.get(), 9)});
+                     sqlite3_column_int64(q.get(), 9), std::string()});
+    if (sqlite3_column_type(q.get(), 10) != SQLITE_NULL) {
+      rules.back().type = text(10);
+      if (rules.back().type.empty()) {
+        call.fail("alerts: alert_rules.train_type of rule " + std::to_string(rules.back().id) +
+                  " is '': name a type, or NULL for every train (silence and saturation rules)", SQLITE_CONSTRAINT);
+      }
+    } else if (rules.back().kind != "silence" && rules.back().kind != "saturation") {
+      // Indicators of different trains are not comparable (the CHECK of migration 14 says so too).
+      call.fail("alerts: alert_rules.train_type of " + rules.back().kind + " rule " + std::to_string(rules.back().id) +
+                " is NULL: an indicator rule compares one train type", SQLITE_CONSTRAINT);
+    }
   }
   return rules;
 }
@@ -247,20 +296,32 @@ std::vector<double> evaluation_instants(const Call& call, sqlite3* db, const std
     if (t > from && t <= last_complete) instants.insert(t);
   };
   std::vector<const Rule*> silences;
+  bool typed_silence = false;
   for (const Rule& rule : rules) {
-    if (rule.kind == "silence" && std::isfinite(rule.threshold) && rule.threshold >= 0) silences.push_back(&rule);
+    if (rule.kind == "silence" && std::isfinite(rule.threshold) && rule.threshold >= 0) {
+      silences.push_back(&rule);
+      typed_silence = typed_silence || !rule.type.empty();
+    }
   }
+  // Each sensor's last passage of each day (of each type, when a silence rule has one: the
+  // latest of a day's types is its last passage of any type).
   Statement days(call, db,
-                 "SELECT crossing_id, CAST(t_start / 86400 AS INTEGER) * 86400 AS day, max(t_start) FROM passages "
-                 "WHERE " + in_range + " AND t_start > ?1 - ?2 GROUP BY crossing_id, day");
+                 typed_silence
+                     ? "SELECT p.sensor_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day, max(p.t_start), m.train_type "
+                       "FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) WHERE " + in_range +
+                       " AND p.t_start > ?1 - ?2 GROUP BY p.sensor_id, day, m.train_type"
+                     : "SELECT sensor_id, CAST(t_start / 86400 AS INTEGER) * 86400 AS day, max(t_start), NULL FROM passages "
+                       "WHERE " + in_range + " AND t_start > ?1 - ?2 GROUP BY sensor_id, day");
   double longest_silence = 0;
   for (const Rule* rule : silences) longest_silence = std::max(longest_silence, rule->threshold + kDay);
   sqlite3_bind_double(days.get(), 1, from);
   sqlite3_bind_double(days.get(), 2, std::min(longest_silence, kMaxStartTime));
   while (days.step()) {
     const double day = sqlite3_column_double(days.get(), 1), last = sqlite3_column_double(days.get(), 2);
+    const char* type = reinterpret_cast<const char*>(sqlite3_column_text(days.get(), 3));
     add(day + kDay);
     for (const Rule* rule : silences) {
+      if (!rule->type.empty() && (!type || rule->type != type)) continue;
       const double opens = std::floor((last + rule->threshold) / kDay) * kDay + kDay;  // first day end past it
       if (opens < kMaxStartTime) add(opens);
     }
@@ -275,10 +336,14 @@ std::vector<double> evaluation_instants(const Call& call, sqlite3* db, const std
 AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   AlertCounts counts;
   const std::vector<Rule> rules = load_rules(call, db);
-  std::vector<std::string> crossings;
+  std::vector<Target> targets;
   {
-    Statement q(call, db, "SELECT crossing_id FROM crossings ORDER BY crossing_id");
-    while (q.step()) crossings.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0)));
+    Statement q(call, db, "SELECT s.crossing_id, s.sensor_id FROM sensors AS s JOIN crossings USING (crossing_id) "
+                          "ORDER BY s.crossing_id, s.sensor_id");
+    while (q.step()) {
+      targets.push_back({reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0)),
+                         reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 1))});
+    }
   }
   // Only passages within the time limits take part: a row with a time in milliseconds or
   // 1e308 is its own failure (cm_refresh flags it), never a reason to walk centuries of days.
@@ -320,20 +385,25 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   double longest_window_days = 0;
   for (const Rule& rule : rules) longest_window_days = std::max(longest_window_days, rule.window);
   Evaluator evaluator(call, db, longest_window_days);
-  Statement open_episode(call, db, "SELECT alert_id FROM alerts WHERE rule_id = ?1 AND crossing_id = ?2 AND closed_at IS NULL");
+  Statement open_episode(call, db,
+                         "SELECT alert_id FROM alerts WHERE rule_id = ?1 AND crossing_id = ?2 AND sensor_id = ?3 "
+                         "AND closed_at IS NULL");
   Statement insert(call, db,
                "INSERT INTO alerts (rule_id, crossing_id, severity, opened_at, value, threshold, window_start, "
-               "window_end, passages, last_value) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?5)");
+               "window_end, passages, last_value, sensor_id, train_type) "
+               "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?5, ?10, ?11)");
   Statement update(call, db, "UPDATE alerts SET last_value = ?2, closed_at = ?3 WHERE alert_id = ?1");
   for (double t : instants) {
     for (const Rule& rule : rules) {
-      for (const std::string& crossing : crossings) {
+      for (const Target& target : targets) {
+        const std::string& crossing = target.crossing;
         if (!rule.crossing.empty() && rule.crossing != crossing) continue;
-        const Evaluation e = evaluator.evaluate(rule, crossing, t);
+        const Evaluation e = evaluator.evaluate(rule, target, t);
         if (!e.value) continue;  // too few passages: the episode state stands
         open_episode.reset();
         sqlite3_bind_int64(open_episode.get(), 1, rule.id);
         sqlite3_bind_text(open_episode.get(), 2, crossing.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(open_episode.get(), 3, target.sensor.c_str(), -1, SQLITE_TRANSIENT);
         const bool is_open = open_episode.step();
         const long long alert_id = is_open ? sqlite3_column_int64(open_episode.get(), 0) : 0;
         if (!is_open && *e.value > rule.threshold) {
@@ -347,6 +417,12 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
           sqlite3_bind_double(insert.get(), 7, e.window_start);
           sqlite3_bind_double(insert.get(), 8, e.window_end);
           sqlite3_bind_int64(insert.get(), 9, e.passages);
+          sqlite3_bind_text(insert.get(), 10, target.sensor.c_str(), -1, SQLITE_TRANSIENT);
+          if (rule.type.empty()) {
+            sqlite3_bind_null(insert.get(), 11);
+          } else {
+            sqlite3_bind_text(insert.get(), 11, rule.type.c_str(), -1, SQLITE_TRANSIENT);
+          }
           insert.step();
           ++counts.opened;
         } else if (is_open) {

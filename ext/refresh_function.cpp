@@ -20,9 +20,11 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <system_error>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "core/monitor/passage_metrics.hpp"
@@ -39,7 +41,7 @@ namespace railcm::ext {
 namespace {
 
 constexpr long long kDefaultBatch = 128;
-constexpr double kComparableSpeedBand = 0.05;  // ± share of the line speed (paper, section 6)
+constexpr double kComparableSpeedBand = 0.05;  // ± share of the reference speed (paper, section 6)
 constexpr double kSecondsPerDay = 86400.0;
 // Passages read but not yet computed, at most: enough to keep the workers busy while the
 // connection's thread writes and commits a batch (a commit's fsync can take tens of ms), small
@@ -52,6 +54,7 @@ constexpr size_t kReadAgain = kReadAhead / 2;
 struct Job {
   long long passage_id = 0;
   std::string crossing_id;
+  std::string sensor_id;          // empty: the row names none (a database written without the triggers)
   double t_start = 0;
   Vec accel;  // handed back to the pool's spares once computed
   PassageInput input;
@@ -78,71 +81,107 @@ double percentile(const std::vector<double>& sorted, double q) {  // linear, as 
   return sorted[lo] + (position - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
 }
 
-// Recomputes one crossing's rollup of one UTC day; the statements are prepared once per refresh.
+// Recomputes one sensor's rollups of one UTC day: one row per train type among its passages (one
+// without metrics yet counts as 'unknown'), the statistics over the type's comparable passages
+// (within the band of the type's reference speed at the crossing). The statements are prepared
+// once per refresh.
 class DailyRollup {
  public:
   DailyRollup(const Call& call, sqlite3* db)
-      : counts_(call, db,
-                "SELECT count(*), coalesce(sum(m.saturated), 0) FROM passages AS p "
-                "LEFT JOIN passage_metrics AS m USING (passage_id) "
-                "WHERE p.crossing_id = ?1 AND p.t_start >= ?2 AND p.t_start < ?2 + 86400"),
+      : clear_(call, db, "DELETE FROM crossing_daily WHERE crossing_id = ?1 AND sensor_id = ?2 AND day = ?3"),
+        counts_(call, db,
+                "SELECT coalesce(m.train_type, 'unknown') AS type, count(*), coalesce(sum(m.saturated), 0) "
+                "FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) "
+                "WHERE p.sensor_id = ?1 AND p.t_start >= ?2 AND p.t_start < ?2 + 86400 GROUP BY type"),
         values_(call, db,
-                "SELECT m.speed, m.c_u, m.c_v, m.c_a, m.peak_u FROM passages AS p "
-                "JOIN passage_metrics AS m USING (passage_id) JOIN crossings AS c USING (crossing_id) "
-                "WHERE p.crossing_id = ?1 AND p.t_start >= ?2 AND p.t_start < ?2 + 86400 "
-                "AND m.saturated = 0 AND m.c_u IS NOT NULL AND m.c_v IS NOT NULL AND m.c_a IS NOT NULL "
-                "AND c.line_speed > 0 AND abs(m.speed / c.line_speed - 1) <= ?3"),
+                "SELECT train_type, speed, c_u, c_v, c_a, peak_u FROM ("
+                "SELECT m.train_type, m.speed, m.c_u, m.c_v, m.c_a, m.peak_u, " +
+                    reference_speed_sql("?4", "m.train_type") + " AS reference "
+                "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) "
+                "WHERE p.sensor_id = ?1 AND p.t_start >= ?2 AND p.t_start < ?2 + 86400 "
+                "AND m.saturated = 0 AND m.c_u IS NOT NULL AND m.c_v IS NOT NULL AND m.c_a IS NOT NULL) "
+                "WHERE reference > 0 AND abs(speed / reference - 1) <= ?3"),
         write_(call, db,
-               "INSERT OR REPLACE INTO crossing_daily (crossing_id, day, passages, saturated, comparable, "
-               "speed_mean, c_u_mean, c_u_median, c_u_p95, c_v_mean, c_v_median, c_v_p95, "
+               "INSERT OR REPLACE INTO crossing_daily (crossing_id, sensor_id, day, train_type, passages, saturated, "
+               "comparable, speed_mean, c_u_mean, c_u_median, c_u_p95, c_v_mean, c_v_median, c_v_p95, "
                "c_a_mean, c_a_median, c_a_p95, peak_u_mean) "
-               "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)") {}
+               "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)") {}
 
-  void refresh(const std::string& crossing, long long day) {
+  void refresh(const std::string& crossing, const std::string& sensor, long long day) {
+    for (auto& [type, t] : types_) {
+      t.passages = t.saturated = 0;
+      for (auto& column : t.columns) column.clear();
+    }
     sqlite3_stmt* c = counts_.get();
     counts_.reset();
-    sqlite3_bind_text(c, 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(c, 1, sensor.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_int64(c, 2, day);
-    counts_.step();
-    const long long passages = sqlite3_column_int64(c, 0);
-    const long long saturated = sqlite3_column_int64(c, 1);
+    while (counts_.step()) {
+      TypeRollup& t = types_[reinterpret_cast<const char*>(sqlite3_column_text(c, 0))];
+      t.passages = sqlite3_column_int64(c, 1);
+      t.saturated = sqlite3_column_int64(c, 2);
+    }
     counts_.reset();
     sqlite3_stmt* v = values_.get();
     values_.reset();
-    sqlite3_bind_text(v, 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(v, 1, sensor.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_int64(v, 2, day);
     sqlite3_bind_double(v, 3, kComparableSpeedBand);
-    for (auto& column : columns_) column.clear();
+    sqlite3_bind_text(v, 4, crossing.c_str(), -1, SQLITE_TRANSIENT);
     while (values_.step()) {
-      for (int k = 0; k < 5; ++k) columns_[k].push_back(sqlite3_column_double(v, k));
+      TypeRollup& t = types_[reinterpret_cast<const char*>(sqlite3_column_text(v, 0))];
+      for (int k = 0; k < 5; ++k) t.columns[k].push_back(sqlite3_column_double(v, k + 1));
     }
+    values_.reset();
+    sqlite3_stmt* d = clear_.get();
+    clear_.reset();
+    sqlite3_bind_text(d, 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(d, 2, sensor.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(d, 3, day);
+    clear_.step();
+    clear_.reset();
+    for (auto& [type, t] : types_) {
+      if (t.passages > 0) write(crossing, sensor, day, type, t);
+    }
+  }
+
+ private:
+  struct TypeRollup {
+    long long passages = 0, saturated = 0;
+    std::vector<double> columns[5];  // speed, c_u, c_v, c_a, peak_u of the comparable passages
+  };
+
+  void write(const std::string& crossing, const std::string& sensor, long long day, const std::string& type,
+             TypeRollup& t) {
     sqlite3_stmt* w = write_.get();
     write_.reset();
     sqlite3_bind_text(w, 1, crossing.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(w, 2, day);
-    sqlite3_bind_int64(w, 3, passages);
-    sqlite3_bind_int64(w, 4, saturated);
-    const size_t n = columns_[0].size();
-    sqlite3_bind_int64(w, 5, static_cast<long long>(n));
+    sqlite3_bind_text(w, 2, sensor.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(w, 3, day);
+    sqlite3_bind_text(w, 4, type.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(w, 5, t.passages);
+    sqlite3_bind_int64(w, 6, t.saturated);
+    const size_t n = t.columns[0].size();
+    sqlite3_bind_int64(w, 7, static_cast<long long>(n));
     auto mean = [&](const std::vector<double>& x) { double s = 0; for (double e : x) s += e; return s / x.size(); };
     if (n > 0) {
-      sqlite3_bind_double(w, 6, mean(columns_[0]));
+      sqlite3_bind_double(w, 8, mean(t.columns[0]));
       for (int k = 1; k <= 3; ++k) {
-        std::vector<double>& sorted = columns_[k];
+        std::vector<double>& sorted = t.columns[k];
         std::sort(sorted.begin(), sorted.end());
-        sqlite3_bind_double(w, 7 + 3 * (k - 1), mean(sorted));
-        sqlite3_bind_double(w, 8 + 3 * (k - 1), percentile(sorted, 0.5));
-        sqlite3_bind_double(w, 9 + 3 * (k - 1), percentile(sorted, 0.95));
+        sqlite3_bind_double(w, 9 + 3 * (k - 1), mean(sorted));
+        sqlite3_bind_double(w, 10 + 3 * (k - 1), percentile(sorted, 0.5));
+        sqlite3_bind_double(w, 11 + 3 * (k - 1), percentile(sorted, 0.95));
       }
-      sqlite3_bind_double(w, 16, mean(columns_[4]));
+      sqlite3_bind_double(w, 18, mean(t.columns[4]));
     }
     write_.step();
     write_.reset();
   }
 
- private:
-  Statement counts_, values_, write_;
-  std::vector<double> columns_[5];
+  Statement clear_, counts_, values_, write_;
+  // By type; kept across days (cleared, not freed), as the types of one sensor recur every day.
+  std::map<std::string, TypeRollup> types_;
 };
 
 const char* flag_name(int bit) {
@@ -169,10 +208,11 @@ class PassageReader {
       // The recording is read only when its length is within the limit (length() of a BLOB
       // does not load it), so that no row can make the refresh hold more than that.
       : read_(call, db,
-              "SELECT p.crossing_id, p.t_start, p.fs, c.sensor_range_g, "
+              "SELECT p.crossing_id, p.t_start, p.fs, coalesce(s.range_g, c.sensor_range_g), "
               "CASE WHEN typeof(p.accel) = 'blob' AND length(p.accel) <= ?2 THEN p.accel END, typeof(p.accel), "
-              "length(p.accel), p.known_speed, p.known_t0, p.known_t1 "
-              "FROM passages AS p JOIN crossings AS c USING (crossing_id) WHERE p.passage_id = ?1") {}
+              "length(p.accel), p.known_speed, p.known_t0, p.known_t1, p.sensor_id "
+              "FROM passages AS p JOIN crossings AS c USING (crossing_id) "
+              "LEFT JOIN sensors AS s ON s.sensor_id = p.sensor_id WHERE p.passage_id = ?1") {}
 
   void read(long long passage_id, Job& job) {
     job.passage_id = passage_id;
@@ -185,6 +225,8 @@ class PassageReader {
       return;
     }
     job.crossing_id = reinterpret_cast<const char*>(sqlite3_column_text(r, 0));
+    job.sensor_id = sqlite3_column_type(r, 10) == SQLITE_NULL ? std::string()
+                                                              : reinterpret_cast<const char*>(sqlite3_column_text(r, 10));
     job.decode_error = check_row(r, job);
     if (job.decode_error.empty()) {
       const std::string error =
@@ -242,7 +284,7 @@ class BatchWriter {
 
   void write(const std::vector<Job>& jobs, Totals& totals) {
     Transaction txn(call_, db_);
-    std::map<std::pair<std::string, long long>, bool> days;
+    std::set<std::tuple<std::string, std::string, long long>> days;  // crossing, sensor, day
     const double now = static_cast<double>(std::chrono::duration_cast<std::chrono::milliseconds>(
                            std::chrono::system_clock::now().time_since_epoch()).count()) / 1000.0;
     Totals batch;
@@ -291,12 +333,13 @@ class BatchWriter {
       for (int bit = 1; bit <= kFlagNoReconstruction; bit <<= 1) {
         if (failure.empty() && (m.flags & bit)) ++batch.flags[flag_name(bit)];
       }
-      if (!job.crossing_id.empty() && job.valid_time) {
-        days[{job.crossing_id, static_cast<long long>(std::floor(job.t_start / kSecondsPerDay) * kSecondsPerDay)}] = true;
+      if (!job.crossing_id.empty() && !job.sensor_id.empty() && job.valid_time) {
+        days.emplace(job.crossing_id, job.sensor_id,
+                     static_cast<long long>(std::floor(job.t_start / kSecondsPerDay) * kSecondsPerDay));
       }
     }
     write_.reset();
-    for (const auto& [key, unused] : days) rollup_.refresh(key.first, key.second);
+    for (const auto& [crossing, sensor, day] : days) rollup_.refresh(crossing, sensor, day);
     txn.commit();
     // Counted once committed: an interrupted batch is not in the summary.
     totals.done += batch.done;
@@ -497,19 +540,21 @@ AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
   Transaction txn(call, db);
   // Days with passages but no rollup (metrics imported from elsewhere, or a rollup table
   // emptied by hand) are rolled up too, so that the views never miss a day.
-  std::vector<std::pair<std::string, long long>> missing;
+  std::vector<std::tuple<std::string, std::string, long long>> missing;
   {
     Statement days(call, db,
-                   "SELECT DISTINCT p.crossing_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day FROM passages AS p "
-                   "JOIN passage_metrics AS m USING (passage_id) WHERE " + start_time_within_limits_sql("p.t_start") +
-                   " AND NOT EXISTS (SELECT 1 FROM crossing_daily AS d "
-                   "WHERE d.crossing_id = p.crossing_id AND d.day = CAST(p.t_start / 86400 AS INTEGER) * 86400)");
+                   "SELECT DISTINCT p.crossing_id, p.sensor_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day "
+                   "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) WHERE p.sensor_id IS NOT NULL AND " +
+                   start_time_within_limits_sql("p.t_start") +
+                   " AND NOT EXISTS (SELECT 1 FROM crossing_daily AS d WHERE d.crossing_id = p.crossing_id "
+                   "AND d.sensor_id = p.sensor_id AND d.day = CAST(p.t_start / 86400 AS INTEGER) * 86400)");
     while (days.step()) {
       missing.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(days.get(), 0)),
-                           sqlite3_column_int64(days.get(), 1));
+                           reinterpret_cast<const char*>(sqlite3_column_text(days.get(), 1)),
+                           sqlite3_column_int64(days.get(), 2));
     }
   }
-  for (const auto& [crossing, day] : missing) rollup.refresh(crossing, day);
+  for (const auto& [crossing, sensor, day] : missing) rollup.refresh(crossing, sensor, day);
   const AlertCounts alerts = evaluate_alerts(call, db);
   txn.commit();
   return alerts;

@@ -35,6 +35,7 @@
 #include "core/recording_limits.hpp"
 #include "core/version.hpp"
 #include "ext/functions.hpp"
+#include "ext/passage_sql.hpp"
 #include "ext/sql_exec.hpp"
 
 namespace railcm::ext {
@@ -96,13 +97,16 @@ std::vector<long long> recordings_to_drop(const Call& call, sqlite3* db, const R
       " LEFT JOIN retention_policies AS own ON own.crossing_id = c.crossing_id"
       " LEFT JOIN (SELECT * FROM retention_policies WHERE crossing_id IS NULL ORDER BY policy_id LIMIT 1) AS base"
       " WHERE ?3 OR own.policy_id IS NOT NULL OR base.policy_id IS NOT NULL),"
-      // The comparable passages ranked by closeness to the line speed, per crossing and month.
+      // The comparable X2 passages ranked by closeness to the X2 reference speed (the line speed
+      // unless the crossing names another), per sensor and month.
+      " reference AS (SELECT c.crossing_id, " + reference_speed_sql("c.crossing_id", "'X2'") + " AS speed"
+      "  FROM crossings AS c),"
       " ranked AS ("
-      " SELECT p.passage_id, row_number() OVER (PARTITION BY p.crossing_id, strftime('%Y-%m', p.t_start, 'unixepoch')"
-      "   ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS closeness"
-      " FROM passages AS p JOIN passage_metrics AS m USING (passage_id) JOIN crossings AS c USING (crossing_id)"
-      " WHERE m.saturated = 0 AND m.train_type = 'X2' AND m.c_v IS NOT NULL AND c.line_speed > 0"
-      "   AND abs(m.speed / c.line_speed - 1) <= 0.05)"
+      " SELECT p.passage_id, row_number() OVER (PARTITION BY p.crossing_id, p.sensor_id,"
+      "   strftime('%Y-%m', p.t_start, 'unixepoch') ORDER BY abs(m.speed - c.speed), p.passage_id) AS closeness"
+      " FROM passages AS p JOIN passage_metrics AS m USING (passage_id) JOIN reference AS c USING (crossing_id)"
+      " WHERE m.saturated = 0 AND m.train_type = 'X2' AND m.c_v IS NOT NULL AND c.speed > 0"
+      "   AND abs(m.speed / c.speed - 1) <= 0.05)"
       " SELECT p.passage_id FROM passages AS p"
       " JOIN policy AS r USING (crossing_id)"
       " JOIN passage_metrics AS m USING (passage_id)"

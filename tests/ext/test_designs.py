@@ -2,7 +2,7 @@
 `designs` with the paper's two; a crossing names its design by foreign key (refused when the
 design is unknown, on any connection); adding a design is an INSERT, and the simulator takes a
 crossing's pads from its design row. Migrating a database made at the previous schema version
-leaves every view's output and every crossing unchanged."""
+keeps every column of every view and table it had, with the same rows."""
 import csv
 import glob
 import json
@@ -13,7 +13,9 @@ import subprocess
 import tempfile
 import unittest
 
-from railcm_test_util import CROSSINGS_CSV, EXT, SOURCE_DIR, connect, synth_passages
+import numpy as np
+
+from railcm_test_util import CROSSINGS_CSV, EXT, HERE, SOURCE_DIR, connect, synth_passages
 
 SCHEMA = os.path.join(SOURCE_DIR, "sql", "schema.sql")
 MIGRATIONS = sorted(glob.glob(os.path.join(SOURCE_DIR, "sql", "migrations", "*.sql")))
@@ -68,13 +70,27 @@ class DesignsTest(unittest.TestCase):
         self.assertEqual((params["pad_stiffness"], params["pad_damping"], params["design"]), (90e6, 9e3, "EV-60E"))
 
 
+def columns(conn, name):
+    return [r[1] for r in conn.execute('PRAGMA table_info("%s")' % name)]
+
+
+def contents(conn, names):
+    """Every named table's or view's rows over the given columns, sorted: {name: rows}."""
+    return {name: sorted(conn.execute("SELECT %s FROM \"%s\"" % (", ".join('"%s"' % c for c in cols), name))
+                         .fetchall(), key=repr)
+            for name, cols in names.items()}
+
+
 class MigrationKeepsViewsTest(unittest.TestCase):
-    def test_latest_migration_changes_no_view_and_no_crossing(self):
-        tmp = tempfile.mkdtemp(prefix="railcm-migrate-")
-        self.addCleanup(shutil.rmtree, tmp, ignore_errors=True)
-        db = os.path.join(tmp, "previous.db")
-        latest = int(os.path.basename(MIGRATIONS[-1]).split("_")[0])
-        # The database as the previous version made it: its migrations, its views, its data.
+    """A database made at the previous schema version: its migrations, the views it had
+    (tests/ext/previous_version/views.sql, sql/views.sql as that version made it: refresh it when a
+    migration changes the views), and data in every table the views read. The derived rows are
+    written as that version's refresh wrote them (metrics from cm_metrics, rollups per crossing and
+    day over the comparable passages, alert episodes), since the extension under test refreshes
+    at the latest version only. The latest migration must keep every earlier column of every table
+    and view, with the same rows."""
+
+    def previous_database(self, db):
         conn = connect(db, autocommit=True)
         for path in MIGRATIONS[:-1]:
             with open(path) as f:
@@ -82,9 +98,7 @@ class MigrationKeepsViewsTest(unittest.TestCase):
         previous = int(os.path.basename(MIGRATIONS[-2]).split("_")[0])
         conn.executescript("CREATE TABLE schema_version (version INTEGER NOT NULL);"
                            "INSERT INTO schema_version VALUES (%d);" % previous)
-        with open(os.path.join(SOURCE_DIR, "sql", "views.sql")) as f:
-            conn.executescript(f.read())
-        with open(os.path.join(SOURCE_DIR, "sql", "alert_rules.sql")) as f:
+        with open(os.path.join(HERE, "previous_version", "views.sql")) as f:
             conn.executescript(f.read())
         with open(CROSSINGS_CSV, newline="") as f:
             for r in csv.DictReader(f):
@@ -97,24 +111,86 @@ class MigrationKeepsViewsTest(unittest.TestCase):
         for k, r in enumerate(synth_passages(4, 1111)):
             conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel) VALUES (?, ?, ?, ?)",
                          (r["crossing_id"], T0 + (k // 6) * 43200 + (k % 6) * 600, r["fs"], r["accel"]))
+        conn.execute("INSERT INTO passage_metrics (passage_id, method_version, train_type, flags, saturated, speed, t0, "
+                     "t1, peak_u, peak_v, peak_a, c_u, c_v, c_a, f_highpass, note, computed_at) "
+                     "SELECT passage_id, 1, j ->> 'train_type', j ->> 'flags', j ->> 'saturated', j ->> 'speed', "
+                     "j ->> 't0', j ->> 't1', j ->> 'peak_u', j ->> 'peak_v', j ->> 'peak_a', j ->> 'c_u', j ->> 'c_v', "
+                     "j ->> 'c_a', j ->> 'f_highpass', j ->> 'note', ? FROM (SELECT p.passage_id, "
+                     "cm_metrics(p.accel, p.fs, c.sensor_range_g) AS j FROM passages AS p JOIN crossings AS c "
+                     "USING (crossing_id))", (T0,))
+        # That version's rollup: per crossing and UTC day, the comparable passages within ±5 %
+        # of the line speed (numpy's percentiles, as the refresh's).
+        days = {}
+        for crossing, t, saturated, speed, c_u, c_v, c_a, peak_u, line_speed in conn.execute(
+                "SELECT p.crossing_id, p.t_start, m.saturated, m.speed, m.c_u, m.c_v, m.c_a, m.peak_u, c.line_speed "
+                "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) JOIN crossings AS c USING (crossing_id)"):
+            day = days.setdefault((crossing, int(t // 86400) * 86400), [0, 0, []])
+            day[0] += 1
+            day[1] += saturated
+            if not saturated and None not in (c_u, c_v, c_a) and abs(speed / line_speed - 1) <= 0.05:
+                day[2].append((speed, c_u, c_v, c_a, peak_u))
+        for (crossing, day), (n, saturated, comparable) in days.items():
+            stats = [None] * 11
+            if comparable:
+                v = np.array(comparable)
+                stats = [v[:, 0].mean()]
+                for k in (1, 2, 3):
+                    stats += [v[:, k].mean(), np.percentile(v[:, k], 50), np.percentile(v[:, k], 95)]
+                stats.append(v[:, 4].mean())
+            conn.execute("INSERT INTO crossing_daily VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                         [crossing, day, n, saturated, len(comparable)] + [None if x is None else float(x) for x in stats])
         conn.execute("INSERT INTO maintenance_log (crossing_id, t, kind) VALUES ('HO 21B', ?, 'welding')", (T0 + 86400,))
-        conn.execute("SELECT cm_refresh()").fetchall()
-        before = views(conn)
-        crossings = conn.execute("SELECT * FROM crossings ORDER BY crossing_id").fetchall()
+        conn.executescript(
+            "INSERT INTO alert_rules (rule_id, name, kind, metric, threshold, window_days, min_passages) VALUES "
+            "(1, 'C_v level', 'level', 'c_v', 0.001, 7, 1);"
+            "INSERT INTO alert_rules (rule_id, name, kind, metric, threshold) VALUES (2, 'silent', 'silence', NULL, 86400);"
+            "INSERT INTO alerts (rule_id, crossing_id, severity, opened_at, value, threshold, window_start, window_end, "
+            "passages, last_value) SELECT 1, crossing_id, 'warning', %f, 0.01, 0.001, %f, %f, 3, 0.01 FROM crossings;"
+            "INSERT INTO alerts (rule_id, crossing_id, opened_at, value, threshold, closed_at) "
+            "VALUES (2, 'HO 22A', %f, 90000, 86400, %f);"
+            "INSERT INTO alert_state VALUES (%f);" % (T0 + 86400, T0, T0 + 86400, T0, T0 + 86400, T0 + 86400))
+        for k, (crossing, parameter_set) in enumerate([("HO 21B", "nominal"), ("HO 21B", "calibrated"),
+                                                       ("HO 22A", "nominal")]):
+            for wheel in range(3):
+                conn.execute("INSERT INTO mbs_runs (crossing_id, wheel_id, parameter_set, speed, q_max, peak_u, peak_v, "
+                             "peak_a, c_u, c_v, c_a, code_version, input_hash, params_json) "
+                             "VALUES (?, ?, ?, 44.4, ?, ?, ?, ?, ?, ?, ?, 'test', 'h', '{}')",
+                             (crossing, "w%d" % wheel, parameter_set, 1e5 * (1 + wheel + k), 1e-3 * (1 + wheel),
+                              0.02 * (1 + wheel * wheel), 50.0 + wheel, 2e-5 * (2 + wheel), 0.01 * (1 + k + wheel),
+                              5.0 + wheel * k))
         conn.close()
-        self.assertGreater(sum(len(rows) for rows in before.values()), 20)
+        return previous
+
+    def test_latest_migration_keeps_every_view_and_table(self):
+        tmp = tempfile.mkdtemp(prefix="railcm-migrate-")
+        self.addCleanup(shutil.rmtree, tmp, ignore_errors=True)
+        db = os.path.join(tmp, "previous.db")
+        latest = int(os.path.basename(MIGRATIONS[-1]).split("_")[0])
+        previous = self.previous_database(db)
+        conn = sqlite3.connect(db)
+        names = {name: columns(conn, name) for (name,) in conn.execute(
+            "SELECT name FROM sqlite_schema WHERE type IN ('table', 'view') AND name NOT LIKE 'sqlite_%'")}
+        views = [n for (n,) in conn.execute("SELECT name FROM sqlite_schema WHERE type = 'view'")]
+        before = contents(conn, names)
+        conn.close()
+        empty = [name for name in views if not before[name]]
+        self.assertEqual(empty, [], "views without rows on the previous database: nothing to compare")
+        self.assertGreater(len(views), 5)
         done = subprocess.run(["sqlite3", "-bail", db, ".load " + EXT[:-3], ".read " + SCHEMA],
                               capture_output=True, text=True, timeout=120)
         self.assertEqual(done.returncode, 0, done.stderr)
         conn = sqlite3.connect(db)
         self.assertEqual(conn.execute("SELECT max(version) FROM schema_version").fetchone()[0], latest)
-        self.assertEqual(views(conn), before)
-        self.assertEqual(conn.execute("SELECT * FROM crossings ORDER BY crossing_id").fetchall(), crossings)
+        self.assertEqual(set(conn.execute("SELECT name FROM sqlite_schema WHERE type = 'view'").fetchall()) >=
+                         {(v,) for v in views}, True, "a view of the previous version is gone")
+        after = contents(conn, {n: c for n, c in names.items() if n != "schema_version"})
+        for name in after:
+            self.assertEqual(after[name], before[name], "%s changed" % name)
         self.assertEqual(conn.execute("PRAGMA foreign_key_check").fetchall(), [])
         self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
         conn.close()
-        print("\n  migration %d -> %d: %d views, %d rows, unchanged" % (previous, latest, len(before),
-                                                                    sum(len(r) for r in before.values())))
+        print("\n  migration %d -> %d: %d views, %d rows of them, %d tables, unchanged" % (
+            previous, latest, len(views), sum(len(before[v]) for v in views), len(names) - len(views)))
 
 
 if __name__ == "__main__":

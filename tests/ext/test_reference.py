@@ -252,8 +252,8 @@ class ViewTest(unittest.TestCase):
                       rng.uniform(2e-5, 8e-5), rng.uniform(0.01, 0.05), rng.uniform(5, 30)]
             pid = conn.execute("INSERT INTO passages (crossing_id, t_start, accel) VALUES ('SG 21A', ?, x'')",
                                (1e9 + k,)).lastrowid
-            conn.execute("INSERT INTO passage_metrics (passage_id, speed, peak_u, peak_v, peak_a, c_u, c_v, c_a) "
-                         "VALUES (?, ?, ?, ?, ?, ?, ?, ?)", [pid, speed] + values)
+            conn.execute("INSERT INTO passage_metrics (passage_id, train_type, speed, peak_u, peak_v, peak_a, c_u, c_v, "
+                         "c_a) VALUES (?, 'X2', ?, ?, ?, ?, ?, ?, ?)", [pid, speed] + values)
             cls.measured.append((abs(speed - 44.4444), values))
         conn.close()
         cls.plain = sqlite3.connect(cls.db)  # no extension

@@ -136,28 +136,36 @@ class RefreshPipelineTest(unittest.TestCase):
     def test_rollups_are_the_rows_rolled_up(self):
         conn = sqlite3.connect(self.pipelined)
         rows = conn.execute(
-            "SELECT p.crossing_id, p.t_start, m.saturated, m.speed, m.c_u, m.c_v, m.c_a, m.peak_u, c.line_speed "
-            "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) JOIN crossings AS c USING (crossing_id)"
+            "SELECT p.crossing_id, p.sensor_id, m.train_type, p.t_start, m.saturated, m.speed, m.c_u, m.c_v, m.c_a, "
+            "m.peak_u, c.line_speed, t.reference_speed "
+            "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) JOIN crossings AS c USING (crossing_id) "
+            "LEFT JOIN train_types AS t ON t.train_type_id = m.train_type"
         ).fetchall()
-        daily = conn.execute("SELECT crossing_id, day, passages, saturated, comparable, speed_mean, c_u_mean, c_u_median, "
-                             "c_u_p95, c_v_mean, c_v_median, c_v_p95, c_a_mean, c_a_median, c_a_p95, peak_u_mean "
-                             "FROM crossing_daily").fetchall()
+        daily = conn.execute("SELECT crossing_id, sensor_id, train_type, day, passages, saturated, comparable, speed_mean, "
+                             "c_u_mean, c_u_median, c_u_p95, c_v_mean, c_v_median, c_v_p95, c_a_mean, c_a_median, c_a_p95, "
+                             "peak_u_mean FROM crossing_daily").fetchall()
         conn.close()
+        # One row per crossing, sensor, train type and day; comparable near the type's reference
+        # speed: the line speed for X2, else the lower of it and the catalogue's (none: nothing).
         expected = {}
-        for crossing, t, saturated, speed, c_u, c_v, c_a, peak_u, line_speed in rows:
-            day = expected.setdefault((crossing, int(t // DAY) * DAY), {"n": 0, "sat": 0, "comparable": []})
+        for crossing, sensor, train_type, t, saturated, speed, c_u, c_v, c_a, peak_u, line_speed, type_speed in rows:
+            day = expected.setdefault((crossing, sensor, train_type, int(t // DAY) * DAY),
+                                      {"n": 0, "sat": 0, "comparable": []})
             day["n"] += 1
             day["sat"] += saturated
-            if (not saturated and None not in (c_u, c_v, c_a) and line_speed > 0
-                    and abs(speed / line_speed - 1) <= 0.05):
+            reference = line_speed if train_type == "X2" else (min(line_speed, type_speed) if type_speed else None)
+            if (not saturated and None not in (c_u, c_v, c_a) and reference
+                    and abs(speed / reference - 1) <= 0.05):
                 day["comparable"].append((speed, c_u, c_v, c_a, peak_u))
-        self.assertEqual(sorted((r[0], r[1]) for r in daily), sorted(expected))
+        self.assertEqual(sorted(tuple(r[:4]) for r in daily), sorted(expected))
+        self.assertGreater(len({r[2] for r in daily}), 1, "rollups of more than one train type")
         with_values = 0
-        for r in daily:
-            day = expected[(r[0], r[1])]
-            self.assertEqual(r[2:5], (day["n"], day["sat"], len(day["comparable"])), "day %r" % (r[:2],))
+        for row in daily:
+            r = (row[:4],) + tuple(row[4:])  # (crossing, sensor, type, day), passages, saturated, comparable, ...
+            day = expected[r[0]]
+            self.assertEqual(r[1:4], (day["n"], day["sat"], len(day["comparable"])), "day %r" % (r[0],))
             if not day["comparable"]:
-                self.assertEqual(r[5:], (None,) * 11)
+                self.assertEqual(r[4:], (None,) * 11)
                 continue
             with_values += 1
             values = np.array(day["comparable"])
@@ -165,7 +173,7 @@ class RefreshPipelineTest(unittest.TestCase):
             for k in (1, 2, 3):
                 want += [values[:, k].mean(), np.percentile(values[:, k], 50), np.percentile(values[:, k], 95)]
             want.append(values[:, 4].mean())
-            np.testing.assert_allclose(r[5:], want, rtol=1e-12, err_msg="day %r" % (r[:2],))
+            np.testing.assert_allclose(r[4:], want, rtol=1e-12, err_msg="day %r" % (r[0],))
         self.assertGreater(with_values, 3)
 
     def test_bad_recordings_get_their_row_and_message(self):

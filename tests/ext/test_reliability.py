@@ -60,7 +60,7 @@ def results(db):
     """Everything the refresh writes, but the time it ran."""
     conn = sqlite3.connect(db)
     out = (conn.execute(RESULT_SQL).fetchall(),
-           conn.execute("SELECT * FROM crossing_daily ORDER BY crossing_id, day").fetchall(),
+           conn.execute("SELECT * FROM crossing_daily ORDER BY crossing_id, sensor_id, day, train_type").fetchall(),
            conn.execute("SELECT rule_id, crossing_id, opened_at, value, closed_at, last_value FROM alerts "
                         "ORDER BY alert_id").fetchall(),
            conn.execute("SELECT evaluated_until FROM alert_state").fetchall())
@@ -163,7 +163,8 @@ class ReliabilityTest(unittest.TestCase):
             self.assertEqual(r[-1], "accel holds %d samples, above the maximum recording length of 4194304" % samples)
         # The others are exactly a clean database's; no alert, rollup or alert day comes of the bad rows.
         self.assertEqual([r for r in rows if r[0] < first_bad], self.expected[0])
-        expected_daily = [d[:2] + (d[2] + 2,) + d[3:] if d[:2] == ("SG 21A", long_day) else d for d in self.expected[1]]
+        # The two failed ones: an 'unknown' rollup of their day (train_type, passages, saturated, comparable).
+        expected_daily = sorted(self.expected[1] + [("SG 21A", "SG 21A/1", long_day, "unknown", 2, 0, 0) + (None,) * 11])
         self.assertNotEqual(expected_daily, self.expected[1])
         self.assertEqual(daily, expected_daily)
         self.assertEqual(alerts, self.expected[2])
@@ -302,6 +303,7 @@ class ReliabilityTest(unittest.TestCase):
         conn = sqlite3.connect(db, isolation_level=None)
         conn.enable_load_extension(True)
         conn.load_extension(EXT)
+        conn.executescript("PRAGMA incremental_vacuum;")  # no free page left to write the metrics on
         pages = conn.execute("PRAGMA page_count").fetchone()[0]
         conn.execute("PRAGMA max_page_count = %d" % pages)
         with self.assertRaises(sqlite3.Error) as full:

@@ -1,0 +1,234 @@
+-- Views for dashboards: core SQL only, so that Grafana's SQLite plugin and a plain sqlite3
+-- shell read them without railcm. railcm_migrate() drops and re-creates them after migrating.
+
+-- Per crossing: passages, measurable X2 cabin-car passages, saturated share, indicators.
+DROP VIEW IF EXISTS v_crossing_summary;
+CREATE VIEW v_crossing_summary AS
+SELECT c.crossing_id,
+       c.design,
+       count(p.passage_id)                                          AS passages,
+       sum(m.c_v IS NOT NULL)                                       AS x2_measured,
+       round(avg(coalesce(m.saturated, 0)), 3)                      AS saturated_share,
+       round(avg(m.speed) * 3.6, 1)                                 AS mean_speed_kmh,
+       round(avg(m.peak_u) * 1e3, 3)                                AS peak_u_mm,
+       round(avg(m.c_u) * 1e6, 2)                                   AS c_u_um,
+       round(avg(m.c_v) * 1e3, 3)                                   AS c_v_mm_s,
+       round(avg(m.c_a), 2)                                         AS c_a_m_s2
+FROM crossings AS c
+LEFT JOIN passages AS p ON p.crossing_id = c.crossing_id
+LEFT JOIN passage_metrics AS m ON m.passage_id = p.passage_id
+GROUP BY c.crossing_id
+ORDER BY avg(m.c_v) DESC;
+
+-- Daily indicator statistics per crossing (from the rollups the refresh keeps), with the
+-- interventions of the day. Time columns are Unix seconds (Grafana reads them as time).
+DROP VIEW IF EXISTS v_crossing_daily;
+CREATE VIEW v_crossing_daily AS
+SELECT d.crossing_id,
+       d.day AS time,
+       d.passages,
+       d.comparable,
+       round(CAST(d.saturated AS REAL) / d.passages, 4) AS saturated_share,
+       d.speed_mean,
+       d.c_u_mean, d.c_u_median, d.c_u_p95,
+       d.c_v_mean, d.c_v_median, d.c_v_p95,
+       d.c_a_mean, d.c_a_median, d.c_a_p95,
+       d.peak_u_mean,
+       (SELECT group_concat(kind, ',') FROM maintenance_log AS ml
+        WHERE ml.crossing_id = d.crossing_id AND ml.t >= d.day AND ml.t < d.day + 86400) AS interventions
+FROM crossing_daily AS d;
+
+-- Latest state per crossing: its last day with passages, the last 7 days of rollups, and the
+-- open alerts. Each crossing's last day is one seek in crossing_daily's primary key and its 7 days
+-- one range, so that the view costs no scan of the years of rollups (docs/benchmarks.md).
+DROP VIEW IF EXISTS v_crossing_latest;
+CREATE VIEW v_crossing_latest AS
+WITH last AS (SELECT c.crossing_id,
+                     (SELECT max(d.day) FROM crossing_daily AS d WHERE d.crossing_id = c.crossing_id) AS day
+              FROM crossings AS c),
+     recent AS (
+       SELECT d.crossing_id, sum(d.passages) AS passages, sum(d.saturated) AS saturated,
+              sum(d.comparable) AS comparable,
+              sum(d.c_v_median * d.comparable) / nullif(sum(CASE WHEN d.c_v_median IS NOT NULL THEN d.comparable END), 0) AS c_v,
+              sum(d.c_a_median * d.comparable) / nullif(sum(CASE WHEN d.c_a_median IS NOT NULL THEN d.comparable END), 0) AS c_a,
+              sum(d.c_u_median * d.comparable) / nullif(sum(CASE WHEN d.c_u_median IS NOT NULL THEN d.comparable END), 0) AS c_u
+       FROM last JOIN crossing_daily AS d ON d.crossing_id = last.crossing_id AND d.day > last.day - 7 * 86400
+       GROUP BY d.crossing_id)
+SELECT c.crossing_id, c.design, c.line_speed,
+       last.day AS last_day,
+       (SELECT max(t_start) FROM passages AS p WHERE p.crossing_id = c.crossing_id) AS last_passage,
+       recent.passages AS passages_7d,
+       recent.comparable AS comparable_7d,
+       round(CAST(recent.saturated AS REAL) / nullif(recent.passages, 0), 4) AS saturated_share_7d,
+       recent.c_u AS c_u_7d, recent.c_v AS c_v_7d, recent.c_a AS c_a_7d,
+       (SELECT count(*) FROM alerts AS a WHERE a.crossing_id = c.crossing_id AND a.closed_at IS NULL) AS open_alerts
+FROM crossings AS c
+LEFT JOIN last USING (crossing_id)
+LEFT JOIN recent USING (crossing_id);
+
+-- Ranking, worst first. A crossing whose passages mostly saturate (the sensor's range is
+-- exceeded: the paper's VAD 131) ranks above every measurable one, however few passages it has
+-- left to measure; then by C_v over the last 7 days. The design is shown beside: an EV-60E
+-- panel reads lower than a UIC60 one with the same geometry (the paper's Figure 11).
+DROP VIEW IF EXISTS v_crossing_ranking;
+CREATE VIEW v_crossing_ranking AS
+SELECT row_number() OVER (ORDER BY coalesce(saturated_share_7d, 0) > 0.5 DESC,
+                                   coalesce(c_v_7d, -1) DESC) AS rank,
+       crossing_id, design, c_v_7d, c_a_7d, c_u_7d, saturated_share_7d, comparable_7d, open_alerts
+FROM v_crossing_latest;
+
+-- The 20 measurable X2 cabin-car passages of each crossing closest to its line speed, within
+-- ±5 % (the paper's section 6 selection). Each crossing's 20 come from an ORDER BY ... LIMIT 20
+-- over its own passages (a bounded sort), and only those 20 are ranked: a window over all of a
+-- year's passages cost 100 ms a crossing (docs/benchmarks.md). CROSS JOIN keeps the crossing
+-- outermost, so that the passages are fetched by passage_id from the list.
+DROP VIEW IF EXISTS v_closest_passages;
+CREATE VIEW v_closest_passages AS
+SELECT * FROM (
+  SELECT c.crossing_id, p.passage_id, p.t_start AS time, m.speed, c.line_speed,
+         m.c_u, m.c_v, m.c_a, m.peak_u, m.peak_v, m.peak_a,
+         row_number() OVER (PARTITION BY c.crossing_id ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS closeness
+  FROM crossings AS c
+  CROSS JOIN passages AS p ON p.passage_id IN (
+    SELECT p2.passage_id
+    FROM passages AS p2
+    JOIN passage_metrics AS m2 USING (passage_id)
+    JOIN crossings AS c2 ON c2.crossing_id = p2.crossing_id
+    WHERE p2.crossing_id = c.crossing_id
+      AND m2.saturated = 0 AND m2.train_type = 'X2' AND m2.c_v IS NOT NULL
+      AND abs(m2.speed / c2.line_speed - 1) <= 0.05
+    ORDER BY abs(m2.speed - c2.line_speed), p2.passage_id
+    LIMIT 20)
+  CROSS JOIN passage_metrics AS m ON m.passage_id = p.passage_id)
+WHERE closeness <= 20;
+
+-- Share of saturated passages per crossing, over all time and over its last 30 days.
+DROP VIEW IF EXISTS v_saturation_share;
+CREATE VIEW v_saturation_share AS
+WITH last AS (SELECT crossing_id, max(day) AS day FROM crossing_daily GROUP BY crossing_id)
+SELECT d.crossing_id,
+       round(CAST(sum(d.saturated) AS REAL) / sum(d.passages), 4) AS saturated_share,
+       round(CAST(sum(CASE WHEN d.day > last.day - 30 * 86400 THEN d.saturated END) AS REAL) /
+             sum(CASE WHEN d.day > last.day - 30 * 86400 THEN d.passages END), 4) AS saturated_share_30d,
+       sum(d.passages) AS passages
+FROM crossing_daily AS d JOIN last USING (crossing_id)
+GROUP BY d.crossing_id;
+
+-- Open alerts, newest first, with their rule.
+DROP VIEW IF EXISTS v_alerts_open;
+CREATE VIEW v_alerts_open AS
+SELECT a.alert_id, a.crossing_id, r.name AS rule, r.kind, r.metric, a.severity,
+       a.opened_at AS time, a.value, a.threshold, a.last_value, a.passages,
+       a.window_start, a.window_end, a.acknowledged_at, a.acknowledged_by
+FROM alerts AS a LEFT JOIN alert_rules AS r USING (rule_id)
+WHERE a.closed_at IS NULL
+ORDER BY a.opened_at DESC;
+
+-- Reference simulations against measurements (issue 6; the paper's Figures 21 and 22 as a table):
+-- one row per crossing and parameter set ('nominal', 'calibrated') of mbs_runs, the simulated
+-- mean, min and max of the peaks of u, v, a and of C_{1-0.2 m,γ} over the wheel profiles, beside
+-- the same over the 20 measured passages nearest the dominant speed (X2 cabin-car bogie measured,
+-- not saturated). SI units: m, m/s, m/s².
+DROP VIEW IF EXISTS v_reference_comparison;
+CREATE VIEW v_reference_comparison AS
+WITH ranked AS (
+  SELECT p.crossing_id, m.speed, m.peak_u, m.peak_v, m.peak_a, m.c_u, m.c_v, m.c_a,
+         row_number() OVER (PARTITION BY p.crossing_id ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS nearness
+  FROM passages AS p
+  JOIN passage_metrics AS m USING (passage_id)
+  JOIN crossings AS c USING (crossing_id)
+  WHERE m.saturated = 0 AND m.c_v IS NOT NULL AND m.peak_u IS NOT NULL AND m.speed IS NOT NULL
+),
+measured AS (
+  SELECT crossing_id, count(*) AS passages, avg(speed) AS speed,
+         avg(peak_u) AS peak_u_mean, min(peak_u) AS peak_u_min, max(peak_u) AS peak_u_max,
+         avg(peak_v) AS peak_v_mean, min(peak_v) AS peak_v_min, max(peak_v) AS peak_v_max,
+         avg(peak_a) AS peak_a_mean, min(peak_a) AS peak_a_min, max(peak_a) AS peak_a_max,
+         avg(c_u) AS c_u_mean, min(c_u) AS c_u_min, max(c_u) AS c_u_max,
+         avg(c_v) AS c_v_mean, min(c_v) AS c_v_min, max(c_v) AS c_v_max,
+         avg(c_a) AS c_a_mean, min(c_a) AS c_a_min, max(c_a) AS c_a_max
+  FROM ranked WHERE nearness <= 20 GROUP BY crossing_id
+),
+simulated AS (
+  SELECT crossing_id, parameter_set, count(*) AS runs, avg(speed) AS speed, avg(q_max) AS q_max_mean,
+         avg(peak_u) AS peak_u_mean, min(peak_u) AS peak_u_min, max(peak_u) AS peak_u_max,
+         avg(peak_v) AS peak_v_mean, min(peak_v) AS peak_v_min, max(peak_v) AS peak_v_max,
+         avg(peak_a) AS peak_a_mean, min(peak_a) AS peak_a_min, max(peak_a) AS peak_a_max,
+         avg(c_u) AS c_u_mean, min(c_u) AS c_u_min, max(c_u) AS c_u_max,
+         avg(c_v) AS c_v_mean, min(c_v) AS c_v_min, max(c_v) AS c_v_max,
+         avg(c_a) AS c_a_mean, min(c_a) AS c_a_min, max(c_a) AS c_a_max
+  FROM mbs_runs GROUP BY crossing_id, parameter_set
+)
+SELECT s.crossing_id, s.parameter_set, s.runs, coalesce(m.passages, 0) AS measured_passages,
+       s.speed AS simulated_speed, m.speed AS measured_speed, s.q_max_mean AS simulated_q_max_mean,
+       m.peak_u_mean AS measured_peak_u_mean, s.peak_u_mean AS simulated_peak_u_mean, m.peak_u_min AS measured_peak_u_min, s.peak_u_min AS simulated_peak_u_min, m.peak_u_max AS measured_peak_u_max, s.peak_u_max AS simulated_peak_u_max,
+       m.peak_v_mean AS measured_peak_v_mean, s.peak_v_mean AS simulated_peak_v_mean, m.peak_v_min AS measured_peak_v_min, s.peak_v_min AS simulated_peak_v_min, m.peak_v_max AS measured_peak_v_max, s.peak_v_max AS simulated_peak_v_max,
+       m.peak_a_mean AS measured_peak_a_mean, s.peak_a_mean AS simulated_peak_a_mean, m.peak_a_min AS measured_peak_a_min, s.peak_a_min AS simulated_peak_a_min, m.peak_a_max AS measured_peak_a_max, s.peak_a_max AS simulated_peak_a_max,
+       m.c_u_mean AS measured_c_u_mean, s.c_u_mean AS simulated_c_u_mean, m.c_u_min AS measured_c_u_min, s.c_u_min AS simulated_c_u_min, m.c_u_max AS measured_c_u_max, s.c_u_max AS simulated_c_u_max,
+       m.c_v_mean AS measured_c_v_mean, s.c_v_mean AS simulated_c_v_mean, m.c_v_min AS measured_c_v_min, s.c_v_min AS simulated_c_v_min, m.c_v_max AS measured_c_v_max, s.c_v_max AS simulated_c_v_max,
+       m.c_a_mean AS measured_c_a_mean, s.c_a_mean AS simulated_c_a_mean, m.c_a_min AS measured_c_a_min, s.c_a_min AS simulated_c_a_min, m.c_a_max AS measured_c_a_max, s.c_a_max AS simulated_c_a_max
+FROM simulated AS s
+LEFT JOIN measured AS m USING (crossing_id)
+ORDER BY s.crossing_id, s.parameter_set;
+
+-- Indicators against Q_max over the reference runs (the paper's Figures 15, 16 and 23 numbers):
+-- for γ = u, v, a of C_{1-0.2 m,γ} and of the peaks, the Pearson coefficient with Q_max and the
+-- linear-regression mean error (mean of |Q − Q̂| / |Q̂|, Q̂ = a + b x the least-squares line of
+-- Q_max on the indicator, as stats_linreg_error), per parameter set, over all crossings
+-- (scope 'all', crossing_id NULL) and within each crossing (scope 'crossing'). NULL where the
+-- indicator does not vary. Written with sums, in two passes, so that it needs no extension.
+DROP VIEW IF EXISTS v_indicator_correlation;
+CREATE VIEW v_indicator_correlation AS
+WITH points AS (
+  SELECT crossing_id, parameter_set, 'peak_u' AS indicator, peak_u AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'peak_v' AS indicator, peak_v AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'peak_a' AS indicator, peak_a AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'c_u' AS indicator, c_u AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'c_v' AS indicator, c_v AS x, q_max AS y FROM mbs_runs
+  UNION ALL
+  SELECT crossing_id, parameter_set, 'c_a' AS indicator, c_a AS x, q_max AS y FROM mbs_runs
+),
+scoped AS (
+  SELECT 'all' AS scope, NULL AS crossing_id, parameter_set, indicator, x, y FROM points
+  WHERE x IS NOT NULL AND y IS NOT NULL
+  UNION ALL
+  SELECT 'crossing', crossing_id, parameter_set, indicator, x, y FROM points WHERE x IS NOT NULL AND y IS NOT NULL
+),
+means AS (
+  SELECT scope, crossing_id, parameter_set, indicator, count(*) AS n, avg(x) AS mx, avg(y) AS my
+  FROM scoped GROUP BY scope, crossing_id, parameter_set, indicator
+),
+moments AS (
+  SELECT s.scope, s.crossing_id, s.parameter_set, s.indicator, m.n, m.mx, m.my,
+         sum((s.x - m.mx) * (s.x - m.mx)) AS sxx, sum((s.y - m.my) * (s.y - m.my)) AS syy,
+         sum((s.x - m.mx) * (s.y - m.my)) AS sxy
+  FROM scoped AS s
+  JOIN means AS m ON m.scope = s.scope AND m.crossing_id IS s.crossing_id AND m.parameter_set = s.parameter_set
+                 AND m.indicator = s.indicator
+  GROUP BY s.scope, s.crossing_id, s.parameter_set, s.indicator
+),
+fits AS (
+  -- "Does not vary": a spread below 1e-9 of the mean (rounding of equal values).
+  SELECT *, CASE WHEN n >= 2 AND sxx > 1e-18 * n * mx * mx THEN sxy / sxx END AS slope FROM moments
+),
+errors AS (
+  SELECT f.scope, f.crossing_id, f.parameter_set, f.indicator,
+         avg(abs(s.y - (f.my + f.slope * (s.x - f.mx))) / abs(f.my + f.slope * (s.x - f.mx))) AS mean_error
+  FROM fits AS f
+  JOIN scoped AS s ON s.scope = f.scope AND s.crossing_id IS f.crossing_id AND s.parameter_set = f.parameter_set
+                  AND s.indicator = f.indicator
+  WHERE f.slope IS NOT NULL
+  GROUP BY f.scope, f.crossing_id, f.parameter_set, f.indicator
+)
+SELECT f.scope, f.crossing_id, f.parameter_set, f.indicator, f.n,
+       CASE WHEN f.slope IS NOT NULL AND f.syy > 1e-18 * f.n * f.my * f.my THEN f.sxy / sqrt(f.sxx * f.syy) END AS pearson,
+       e.mean_error AS linreg_mean_error,
+       f.slope, f.my - f.slope * f.mx AS intercept
+FROM fits AS f
+LEFT JOIN errors AS e ON e.scope = f.scope AND e.crossing_id IS f.crossing_id AND e.parameter_set = f.parameter_set
+                     AND e.indicator = f.indicator
+ORDER BY f.scope, f.crossing_id, f.parameter_set, f.indicator;
