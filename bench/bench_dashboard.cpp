@@ -73,8 +73,8 @@ void make(sqlite3* db, int crossings, int years, int per_day) {
   // One year of passages per crossing, evenly spread, with their metrics.
   const long long n = 365LL * per_day;
   exec(db, "WITH RECURSIVE k(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM k WHERE i + 1 < " + std::to_string(n) +
-               ") INSERT INTO passages (crossing_id, t_start, fs, train_type, accel) "
-               "SELECT c.crossing_id, " + std::to_string(last_day + 86400 - 365 * 86400) + " + i * " +
+               ") INSERT INTO passages (crossing_id, sensor_id, t_start, fs, train_type, accel) "
+               "SELECT c.crossing_id, c.primary_sensor_id, " + std::to_string(last_day + 86400 - 365 * 86400) + " + i * " +
                std::to_string(86400.0 / per_day) + " + (abs(random()) % 1000) * 1e-3, 2000, 'X2', x'' "
                "FROM crossings AS c, k ORDER BY c.crossing_id, i");
   exec(db, "INSERT INTO passage_metrics (passage_id, method_version, train_type, flags, saturated, speed, t0, t1, "
