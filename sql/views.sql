@@ -8,7 +8,8 @@
 -- its reference speed at the crossing (v_reference_speeds).
 
 -- The speed each train type is compared near at each crossing: a crossing_reference_speeds row,
--- else for 'X2' the line speed and for another type min(line speed, train_types.reference_speed).
+-- else for 'X2' the line speed and for another type min(line speed, train_types.reference_speed);
+-- source says which (NULL with speed NULL: no comparable passages).
 DROP VIEW IF EXISTS v_reference_speeds;
 CREATE VIEW v_reference_speeds AS
 WITH types AS (SELECT 'X2' AS train_type UNION SELECT train_type_id FROM train_types
@@ -16,6 +17,7 @@ WITH types AS (SELECT 'X2' AS train_type UNION SELECT train_type_id FROM train_t
 SELECT c.crossing_id, t.train_type,
        coalesce(o.speed, CASE WHEN t.train_type = 'X2' THEN c.line_speed ELSE min(c.line_speed, tt.reference_speed) END) AS speed,
        CASE WHEN o.speed IS NOT NULL THEN 'crossing'
+            WHEN c.line_speed IS NULL THEN NULL
             WHEN t.train_type = 'X2' OR c.line_speed <= tt.reference_speed THEN 'line_speed'
             WHEN tt.reference_speed IS NOT NULL THEN 'train_type' END AS source
 FROM crossings AS c

@@ -210,6 +210,11 @@ class PerTypeTest(Database):
                                     "GROUP BY sensor_id, train_type").fetchall()
         self.assertIn(("S/2", "freight-bogie", 1), closest)
         self.assertEqual(self.one("SELECT count(*) FROM v_closest_passages"), 4)
+        speeds = {r[0]: r[1:] for r in self.conn.execute(
+            "SELECT train_type, speed, source FROM v_reference_speeds WHERE crossing_id = 'S'")}
+        self.assertEqual(speeds["X2"], (LINE_SPEED, "line_speed"))
+        self.assertEqual(speeds["freight-bogie"], (90 / 3.6, "train_type"))
+        self.assertNotIn("unknown", speeds)
 
     def test_a_crossings_own_reference_speed_rolls_up_again(self):
         self.conn.execute("SELECT cm_refresh()").fetchall()
@@ -217,7 +222,8 @@ class PerTypeTest(Database):
         self.conn.execute("INSERT INTO crossing_reference_speeds (crossing_id, train_type, speed) "
                           "VALUES ('S', 'freight-bogie', ?)", (slower,))
         self.assertEqual(self.one("SELECT count(*) FROM crossing_daily"), 0, "stale rollups left behind")
-        self.assertEqual(self.one("SELECT speed FROM v_reference_speeds WHERE train_type = 'freight-bogie'"), slower)
+        self.assertEqual(self.conn.execute("SELECT speed, source FROM v_reference_speeds "
+                                           "WHERE train_type = 'freight-bogie'").fetchall(), [(slower, "crossing")])
         self.conn.execute("SELECT cm_refresh()").fetchall()
         daily = self.daily()
         self.assertEqual(daily[("S/1", "freight-bogie")][:3], (2, 0, 1))
