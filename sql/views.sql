@@ -160,7 +160,9 @@ SELECT c.crossing_id, c.design, c.line_speed,
        recent.comparable AS comparable_7d,
        round(CAST(recent.saturated AS REAL) / nullif(recent.passages, 0), 4) AS saturated_share_7d,
        recent.c_u AS c_u_7d, recent.c_v AS c_v_7d, recent.c_a AS c_a_7d,
-       (SELECT count(*) FROM alerts AS a WHERE a.crossing_id = c.crossing_id AND a.sensor_id = c.primary_sensor_id
+       -- An alert naming no sensor or type (written by hand) is the crossing's.
+       (SELECT count(*) FROM alerts AS a WHERE a.crossing_id = c.crossing_id
+                                          AND coalesce(a.sensor_id, c.primary_sensor_id) = c.primary_sensor_id
                                           AND coalesce(a.train_type, 'X2') = 'X2' AND a.closed_at IS NULL) AS open_alerts,
        c.primary_sensor_id AS sensor_id,
        'X2' AS train_type

@@ -253,6 +253,8 @@ class PerTypeTest(Database):
         self.assertEqual(self.conn.execute("SELECT sensor_id, train_type FROM v_alerts_open WHERE rule = 'X2 C_v'")
                          .fetchall(), [("S/2", "X2")])
         self.assertEqual(self.one("SELECT open_alerts FROM v_crossing_latest"), 1)  # S/1: X2 saturation
+        self.conn.execute("INSERT INTO alerts (rule_id, crossing_id, opened_at) VALUES (11, 'S', ?)", (T0,))
+        self.assertEqual(self.one("SELECT open_alerts FROM v_crossing_latest"), 2, "an alert naming no sensor")
         with self.assertRaises(sqlite3.IntegrityError):
             self.conn.execute("INSERT INTO alert_rules (name, kind, metric, threshold, train_type) "
                               "VALUES ('mixed', 'level', 'c_v', 1, NULL)")
