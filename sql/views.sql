@@ -197,13 +197,14 @@ SELECT * FROM (
   FROM sensors AS s
   CROSS JOIN v_reference_speeds AS r ON r.crossing_id = s.crossing_id AND r.speed > 0
   CROSS JOIN passages AS p ON p.passage_id IN (
-    -- The reference speed again, from the passage's row: an ORDER BY here cannot name r.
+    -- The reference speed again, from tables of this subquery: its ORDER BY cannot name r. They
+    -- are joined on the outer row's keys, so that the sensor's index alone finds the passages.
     SELECT p2.passage_id
     FROM passages AS p2
     JOIN passage_metrics AS m2 USING (passage_id)
-    JOIN crossings AS c2 ON c2.crossing_id = p2.crossing_id
-    LEFT JOIN crossing_reference_speeds AS o2 ON o2.crossing_id = p2.crossing_id AND o2.train_type = m2.train_type
-    LEFT JOIN train_types AS t2 ON t2.train_type_id = m2.train_type
+    JOIN crossings AS c2 ON c2.crossing_id = s.crossing_id
+    LEFT JOIN crossing_reference_speeds AS o2 ON o2.crossing_id = s.crossing_id AND o2.train_type = r.train_type
+    LEFT JOIN train_types AS t2 ON t2.train_type_id = r.train_type
     WHERE p2.sensor_id = s.sensor_id
       AND m2.saturated = 0 AND m2.train_type = r.train_type AND m2.c_v IS NOT NULL
       AND abs(m2.speed / r.speed - 1) <= 0.05
@@ -229,8 +230,8 @@ SELECT * FROM (
     SELECT p2.passage_id
     FROM passages AS p2
     JOIN passage_metrics AS m2 USING (passage_id)
-    JOIN crossings AS c2 ON c2.crossing_id = p2.crossing_id
-    LEFT JOIN crossing_reference_speeds AS o2 ON o2.crossing_id = p2.crossing_id AND o2.train_type = 'X2'
+    JOIN crossings AS c2 ON c2.crossing_id = c.crossing_id
+    LEFT JOIN crossing_reference_speeds AS o2 ON o2.crossing_id = c.crossing_id AND o2.train_type = 'X2'
     WHERE p2.sensor_id = c.primary_sensor_id
       AND m2.saturated = 0 AND m2.train_type = 'X2' AND m2.c_v IS NOT NULL
       AND abs(m2.speed / coalesce(o2.speed, c2.line_speed) - 1) <= 0.05
