@@ -53,12 +53,12 @@ struct Evaluation {
   long long passages = 0;
 };
 
-// Rows of one sensor and train type (t_start ascending) over a span of time: the comparable passages' values
-// of a metric, or every passage's saturated flag. Each day's window is a slice of the span,
-// instead of a query reading the same weeks of rows again every day (a year at 100 passages a
-// day: 2.5 million rows read for the default rules, against about 0.1 million). A slice holds
-// the rows the window's own query returns, in its order (the index on sensor_id, t_start), so
-// every value is the same.
+// Rows of one sensor and train type (t_start ascending) over a span of time: the comparable
+// passages' values of a metric, or every passage's saturated flag. Each day's window is a slice
+// of the span, instead of a query reading the same weeks of rows again every day (a year at 100
+// passages a day: 2.5 million rows read for the default rules, against about 0.1 million). A
+// slice holds the rows the window's own query returns, in its order (the index on sensor_id,
+// t_start), so every value is the same.
 struct Series {
   double from = INFINITY, to = -INFINITY;  // holds every row with from < t_start <= to
   std::vector<double> times, values;
@@ -307,11 +307,11 @@ std::vector<double> evaluation_instants(const Call& call, sqlite3* db, const std
   // latest of a day's types is its last passage of any type).
   Statement days(call, db,
                  typed_silence
-                     ? "SELECT p.sensor_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day, max(p.t_start), m.train_type "
-                       "FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) WHERE " + in_range +
-                       " AND p.t_start > ?1 - ?2 GROUP BY p.sensor_id, day, m.train_type"
-                     : "SELECT sensor_id, CAST(t_start / 86400 AS INTEGER) * 86400 AS day, max(t_start), NULL FROM passages "
-                       "WHERE " + in_range + " AND t_start > ?1 - ?2 GROUP BY sensor_id, day");
+                     ? "SELECT p.sensor_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day, max(p.t_start), "
+                       "m.train_type FROM passages AS p LEFT JOIN passage_metrics AS m USING (passage_id) WHERE " +
+                       in_range + " AND p.t_start > ?1 - ?2 GROUP BY p.sensor_id, day, m.train_type"
+                     : "SELECT sensor_id, CAST(t_start / 86400 AS INTEGER) * 86400 AS day, max(t_start), NULL "
+                       "FROM passages WHERE " + in_range + " AND t_start > ?1 - ?2 GROUP BY sensor_id, day");
   double longest_silence = 0;
   for (const Rule* rule : silences) longest_silence = std::max(longest_silence, rule->threshold + kDay);
   sqlite3_bind_double(days.get(), 1, from);

@@ -225,8 +225,11 @@ class PassageReader {
       return;
     }
     job.crossing_id = reinterpret_cast<const char*>(sqlite3_column_text(r, 0));
-    job.sensor_id = sqlite3_column_type(r, 10) == SQLITE_NULL ? std::string()
-                                                              : reinterpret_cast<const char*>(sqlite3_column_text(r, 10));
+    if (sqlite3_column_type(r, 10) != SQLITE_NULL) {
+      job.sensor_id = reinterpret_cast<const char*>(sqlite3_column_text(r, 10));
+    } else {
+      job.sensor_id.clear();
+    }
     job.decode_error = check_row(r, job);
     if (job.decode_error.empty()) {
       const std::string error =
@@ -544,8 +547,8 @@ AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
   {
     Statement days(call, db,
                    "SELECT DISTINCT p.crossing_id, p.sensor_id, CAST(p.t_start / 86400 AS INTEGER) * 86400 AS day "
-                   "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) WHERE p.sensor_id IS NOT NULL AND " +
-                   start_time_within_limits_sql("p.t_start") +
+                   "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) "
+                   "WHERE p.sensor_id IS NOT NULL AND " + start_time_within_limits_sql("p.t_start") +
                    " AND NOT EXISTS (SELECT 1 FROM crossing_daily AS d WHERE d.crossing_id = p.crossing_id "
                    "AND d.sensor_id = p.sensor_id AND d.day = CAST(p.t_start / 86400 AS INTEGER) * 86400)");
     while (days.step()) {
