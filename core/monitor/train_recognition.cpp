@@ -18,12 +18,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 double search_gate(double d) { return 0.3 + 0.04 * d; }
 double search_scale(double d) { return 0.05 + 0.01 * d; }
 double accept_tolerance(double d) { return kGapToleranceFixed + kGapToleranceShare * d; }
+double single_axle_tolerance(double d) { return kSingleAxleToleranceFixed + kGapToleranceShare * d; }
 // Speeds tried are merged within this share of each other.
 constexpr double kSpeedMerge = 0.005;
 constexpr double kMinSpeed = 5.0;  // m/s
 // A hypothesis may exceed the type's top speed by this share (a train running late).
 constexpr double kOverSpeed = 1.15;
-constexpr double kMaxSpeedChange = 0.05;
+constexpr double kMaxSpeedChange = 0.03;
 
 // One axle of a unit as it passes, in the unit's orientation.
 struct Slot {
@@ -190,6 +191,7 @@ struct Verdict {
   Reading reading;
   Profile profile;
   double rms = kInf, rms_tolerance = 0;
+  int centre_gaps = 0;
   double mean_speed = 0, speed_change = 0;
   bool start_open = true, end_open = true;
 };
@@ -203,9 +205,10 @@ bool group_counts_hold(const TrainType& type, const std::vector<Slot>& slots, co
 // bogies' centres, where that pull cancels, within kGapToleranceFixed + kGapToleranceShare × d.
 // rms: of the centre distances' errors, m; rms_tolerance: of their tolerances.
 bool distances_within(const std::vector<Slot>& slots, const std::vector<double>& t, const Reading& r,
-                      const Profile& fitted, double& rms, double& rms_tolerance) {
+                      const Profile& fitted, double& rms, double& rms_tolerance, int& centre_gaps) {
   bool within = true;
   std::vector<double> train_centres, fitted_centres;
+  std::vector<bool> single;  // a centre that is an axle alone
   double s = 0, train_sum = 0, fitted_sum = 0;
   int in_bogie = 0;
   for (size_t i = 0; i < t.size(); ++i) {
@@ -218,18 +221,21 @@ bool distances_within(const std::vector<Slot>& slots, const std::vector<double>&
       continue;
     }
     train_centres.push_back(train_sum / in_bogie), fitted_centres.push_back(fitted_sum / in_bogie);
+    single.push_back(in_bogie == 1);
     train_sum = fitted_sum = 0, in_bogie = 0;
   }
   double sum = 0, tolerance = 0;
   for (size_t k = 1; k < train_centres.size(); ++k) {
     const double d = train_centres[k] - train_centres[k - 1];
     const double err = fitted_centres[k] - fitted_centres[k - 1] - d;
+    const double limit = single[k] && single[k - 1] ? single_axle_tolerance(d) : accept_tolerance(d);
     sum += err * err;
-    tolerance += accept_tolerance(d) * accept_tolerance(d);
-    within = within && std::fabs(err) <= accept_tolerance(d);
+    tolerance += limit * limit;
+    within = within && std::fabs(err) <= limit;
   }
   const double m = static_cast<double>(std::max<size_t>(1, train_centres.size() - 1));
   rms = std::sqrt(sum / m), rms_tolerance = std::sqrt(tolerance / m);
+  centre_gaps = static_cast<int>(train_centres.size()) - 1;
   return within && train_centres.size() >= 2;
 }
 
@@ -250,7 +256,7 @@ Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const s
     if (!fit_profile(t, r.gaps, fitted)) break;
     Verdict v;
     v.reading = r, v.profile = fitted, v.start_open = start_open, v.end_open = end_open;
-    v.within = distances_within(slots, t, r, fitted, v.rms, v.rms_tolerance);
+    v.within = distances_within(slots, t, r, fitted, v.rms, v.rms_tolerance, v.centre_gaps);
     const double span = t.back() - t.front();
     v.mean_speed = (fitted.position(t.back()) - fitted.position(t.front())) / span;
     const double dv = 2 * fitted.c2 * span;
@@ -425,7 +431,13 @@ Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& cata
     }
   }
   out.axle_times = results.front().axle_times;
-  if (results.size() > 1 && !(results[0].verdict.rms < kAmbiguityRatio * results[1].verdict.rms)) {
+  // Two readings that both hold: the better one decides only when the other's squared errors
+  // exceed its own by kAmbiguityChi2 times the centre distances' variance (a likelihood ratio).
+  const auto clearly_better = [](const Verdict& a, const Verdict& b) {
+    const double excess = a.centre_gaps * (b.rms * b.rms - a.rms * a.rms);
+    return excess > kAmbiguityChi2 * kCentreDistanceSigma * kCentreDistanceSigma;
+  };
+  if (results.size() > 1 && !clearly_better(results[0].verdict, results[1].verdict)) {
     out.ambiguous = true;
     out.note = "not recognised: the axles fit both " + quoted_excerpt(catalogue.trains()[results[0].type].id) + " (RMS " +
                fmt_num(results[0].verdict.rms) + " m) and " + quoted_excerpt(catalogue.trains()[results[1].type].id) +

@@ -20,8 +20,8 @@
 //    within kWheelbaseToleranceFixed + kWheelbaseToleranceShare × d (the overlap of two axles'
 //    pulses pulls their peaks together or apart; the pull cancels in the bogie's centre). The
 //    speed is the fit's mean over the recorded axles.
-// 4. The verdict. No type accepted: 'unknown'. More than one: the best, when its RMS centre
-//    distance error is below kAmbiguityRatio times the next type's; else 'unknown' (ambiguous).
+// 4. The verdict. No type accepted: 'unknown'. More than one: the best, when its centre
+//    distances fit clearly better (kAmbiguityChi2); else 'unknown' (ambiguous).
 //    An unknown train has no speed.
 #pragma once
 
@@ -38,14 +38,20 @@ namespace railcm {
 // The speed ladder: quasi-static bands made for kLadderTop, kLadderTop / kLadderStep, ... m/s.
 inline constexpr double kLadderTop = 90.0;
 inline constexpr double kLadderStep = 1.5;
-inline constexpr double kLadderOverlap = 1.03;
+inline constexpr double kLadderOverlap = 1.22;
 inline constexpr double kAxleShare = 0.3;       // of the 75th percentile of the pulse heights
 // An accepted reading's neighbour distances are within kGapToleranceFixed + kGapToleranceShare × d.
 inline constexpr double kGapToleranceFixed = 0.15;  // m
 inline constexpr double kGapToleranceShare = 0.008;
+// Between two axles that are each alone (two-axle wagons), no neighbour's pulse pulls at either.
+inline constexpr double kSingleAxleToleranceFixed = 0.08;  // m
 inline constexpr double kWheelbaseToleranceFixed = 0.1;  // m, within a bogie
 inline constexpr double kWheelbaseToleranceShare = 0.1;
-inline constexpr double kAmbiguityRatio = 0.5;
+// Two types that both fit: the better decides when its reading's n centre distances have squared
+// errors n (rms2² - rms1²) above kAmbiguityChi2 σ² below the other's, σ the scatter of a centre
+// distance as detected.
+inline constexpr double kAmbiguityChi2 = 9.0;
+inline constexpr double kCentreDistanceSigma = 0.03;  // m
 inline constexpr int kMinRecognisedAxles = 6;
 // Quiet travel before the first (after the last) axle that shows the train's end, m: more than
 // any gap between neighbouring axles of a catalogue vehicle.
