@@ -25,6 +25,8 @@ constexpr double kMinSpeed = 5.0;  // m/s
 // A hypothesis may exceed the type's top speed by this share (a train running late).
 constexpr double kOverSpeed = 1.15;
 constexpr double kMaxSpeedChange = 0.03;
+constexpr double kMergeCheckFactor = 2.25;
+constexpr double kMinPairSeparation = 0.035;  // s
 
 // One axle of a unit as it passes, in the unit's orientation.
 struct Slot {
@@ -319,6 +321,25 @@ std::vector<double> axle_peaks(const Vec& band, double rate) {
   return times;
 }
 
+// Whether axles read at speed v are bogies whose two axles a band made for too low a speed has
+// merged into one pulse (a train faster than v read through the wrong band, its bogies taken for
+// single axles). In the band made for kMergeCheckFactor × v, such an axle shows as no peak of its
+// own but as two around it, further apart than an impact's ringing splits one pulse
+// (kMinPairSeparation) and within a bogie's wheelbase at v. Merged when most axles show so.
+bool axles_merged(const DetectionSignal& signal, const std::vector<double>& t, double v) {
+  Vec band;
+  if (!quasi_static_band(signal.samples, signal.rate, kMergeCheckFactor * v, band).ok()) return false;
+  const std::vector<double> fine = axle_peaks(band, signal.rate);
+  size_t pairs = 0;
+  for (double x : t) {
+    const auto after = std::lower_bound(fine.begin(), fine.end(), x);
+    if (after == fine.begin() || after == fine.end()) continue;
+    const double a = *(after - 1), b = *after, gap = b - a;
+    if (gap > kMinPairSeparation && gap * v < kMaxBogieWheelbase && std::fabs(x - 0.5 * (a + b)) < 0.25 * gap) ++pairs;
+  }
+  return 2 * pairs > t.size();
+}
+
 struct TypeResult {
   int type = -1;
   Verdict verdict;
@@ -404,6 +425,7 @@ Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& cata
       else if (r.verdict.rms < same->verdict.rms) *same = std::move(r);
     }
   }
+  std::erase_if(results, [&](const TypeResult& r) { return axles_merged(signal, r.axle_times, r.verdict.mean_speed); });
   std::sort(results.begin(), results.end(),
             [](const TypeResult& a, const TypeResult& b) { return a.verdict.rms < b.verdict.rms; });
   if (results.empty()) {
