@@ -401,12 +401,28 @@ void describe(const TrainCatalogue& catalogue, const std::vector<Slot>& slots, c
 
 }  // namespace
 
+struct TrainRecogniser::Slots {
+  std::vector<std::vector<Slot>> of_type;  // per train type
+};
+
+TrainRecogniser::TrainRecogniser(const TrainCatalogue& catalogue) : catalogue_(catalogue) {
+  auto slots = std::make_unique<Slots>();
+  for (const TrainType& type : catalogue.trains()) slots->of_type.push_back(unit_slots(type, catalogue));
+  slots_ = std::move(slots);
+}
+
+TrainRecogniser::~TrainRecogniser() = default;
+
 Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& catalogue, TrainRecognition& out) {
+  return TrainRecogniser(catalogue).recognise(signal, out);
+}
+
+Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognition& out) const {
   out = TrainRecognition();
+  const TrainCatalogue& catalogue = catalogue_;
+  const std::vector<std::vector<Slot>>& slots = slots_->of_type;
   const double rate = signal.rate;
   const double duration = static_cast<double>(signal.samples.size()) / rate;
-  std::vector<std::vector<Slot>> slots;
-  for (const TrainType& type : catalogue.trains()) slots.push_back(unit_slots(type, catalogue));
   // The speed ladder: each band serves the speeds within kLadderStep^±½ of its own.
   std::vector<TypeResult> results;
   size_t most_axles = 0;

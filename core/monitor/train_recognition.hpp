@@ -25,6 +25,7 @@
 //    An unknown train has no speed.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -85,6 +86,22 @@ struct TrainRecognition {
 // duration: the recording's length in s. Never fails on a bad recording (it is 'unknown');
 // fails only when the detection signal is unusable (too short for the filters).
 Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& catalogue, TrainRecognition& out);
+
+// The same, with the catalogue's axle slots made once for many passages (safe to share between
+// threads: recognise() is const). It keeps a reference to the catalogue, which must outlive it.
+class TrainRecogniser {
+ public:
+  explicit TrainRecogniser(const TrainCatalogue& catalogue);
+  ~TrainRecogniser();
+  TrainRecogniser(const TrainRecogniser&) = delete;
+  TrainRecogniser& operator=(const TrainRecogniser&) = delete;
+  Status recognise(const DetectionSignal& signal, TrainRecognition& out) const;
+
+ private:
+  struct Slots;
+  const TrainCatalogue& catalogue_;
+  std::unique_ptr<const Slots> slots_;
+};
 
 // The bogies of a recognised reading (axles of one vehicle closer than kMaxBogieWheelbase form a
 // bogie; an axle alone is a bogie of its own), for the reconstruction's at-rest points.
