@@ -1,0 +1,102 @@
+// The train catalogue's checks and the recogniser on a few synthesized passages, against a
+// catalogue written here (the shipped one is read from SQL: bench_train_recognition covers it).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/monitor/bogie_detection.hpp"
+#include "core/monitor/train_recognition.hpp"
+#include "fixtures/synth/passage_synth.hpp"
+
+namespace railcm {
+namespace {
+
+constexpr double kTonneRec = 9806.65;
+
+TrainCatalogue x2_and_emu_catalogue() {
+  TrainCatalogue c;
+  EXPECT_TRUE(c.add_vehicle({"X2-X2", 17.75, {2.9375, 5.8375, 11.9125, 14.8125}, 17.5 * kTonneRec}).ok());
+  EXPECT_TRUE(c.add_vehicle({"X2-coach", 24.95, {2.175, 5.075, 19.875, 22.775}, 15.5 * kTonneRec}).ok());
+  EXPECT_TRUE(c.add_vehicle({"X2-UB2X", 24.95, {2.175, 5.075, 19.875, 22.775}, 15.5 * kTonneRec}).ok());
+  EXPECT_TRUE(c.add_vehicle({"Regina-car", 27.3, {2.8, 5.5, 21.8, 24.5}, 15 * kTonneRec}).ok());
+  TrainTypeRow x2{"X2", "high-speed", 1, 2, {{{"X2-X2"}, 1, 1}, {{"X2-coach"}, 2, 7}, {{"X2-UB2X"}, 1, 1}},
+                  "X2-UB2X", "rear", 200 / 3.6};
+  EXPECT_TRUE(c.add_train(x2).ok());
+  TrainTypeRow regina{"Regina", "regional", 1, 3, {{{"Regina-car"}, 2, 2}}, "Regina-car", "front", 200 / 3.6};
+  EXPECT_TRUE(c.add_train(regina).ok());
+  return c;
+}
+
+TEST(TrainCatalogue, RefusesBadRowsNamingThem) {
+  TrainCatalogue c;
+  Status s = c.add_vehicle({"W", 10, {2, 12}, 1e5});
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("'W'"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("outside [0, 10]"), std::string::npos) << s.message();
+  EXPECT_FALSE(c.add_vehicle({"W", 10, {2, 2.5}, 1e5}).ok());  // closer than 1 m
+  EXPECT_FALSE(c.add_vehicle({"W", 10, {2, 8}, 0}).ok());
+  ASSERT_TRUE(c.add_vehicle({"W", 10, {2, 8}, 1e5}).ok());
+  EXPECT_FALSE(c.add_vehicle({"W", 10, {2, 8}, 1e5}).ok());  // twice
+  s = c.add_train({"T", "freight", 1, 1, {{{"nope"}, 1, 5}}, "", "", 25});
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("'nope' is not in vehicle_types"), std::string::npos) << s.message();
+  EXPECT_FALSE(c.add_train({"unknown", "freight", 1, 1, {{{"W"}, 1, 5}}, "", "", 25}).ok());
+  EXPECT_FALSE(c.add_train({"T", "freight", 2, 1, {{{"W"}, 1, 5}}, "", "", 25}).ok());  // units 2..1
+  EXPECT_FALSE(c.add_train({"T", "freight", 1, 1, {{{"W"}, 1, 5}}, "W", "", 25}).ok());  // bogie missing
+  EXPECT_FALSE(c.add_train({"T", "freight", 1, 1, {{{"W"}, 1, 5}}, "", "", 0}).ok());    // max_speed
+  EXPECT_TRUE(c.add_train({"T", "freight", 1, 1, {{{"W"}, 1, 5}}, "W", "front", 25}).ok());
+}
+
+TrainRecognition recognise(const TrainCatalogue& catalogue, const synth::PassageSpec& spec, synth::Passage& p) {
+  EXPECT_TRUE(synth::synthesize(spec, p).ok());
+  Vec accel(static_cast<Eigen::Index>(p.accel.size()));
+  for (size_t i = 0; i < p.accel.size(); ++i) accel[static_cast<Eigen::Index>(i)] = p.accel[i];
+  DetectionSignal signal;
+  EXPECT_TRUE(make_detection_signal(accel, p.fs, signal).ok());
+  TrainRecognition r;
+  EXPECT_TRUE(recognise_train(signal, catalogue, r).ok());
+  return r;
+}
+
+TEST(TrainRecognition, ReadsX2SetsEitherWayRoundWithTheirSpeedAndCabinBogie) {
+  const TrainCatalogue catalogue = x2_and_emu_catalogue();
+  for (bool leading : {true, false}) {
+    synth::PassageSpec spec;
+    spec.train = "X2", spec.n_coaches = 5, spec.power_car_leading = leading, spec.speed = 47.0;
+    spec.speed_drift = 0.015, spec.noise_rms = 0.03, spec.seed = leading ? 3 : 4;
+    synth::Passage p;
+    const TrainRecognition r = recognise(catalogue, spec, p);
+    ASSERT_EQ(r.train_type, "X2") << r.note;
+    ASSERT_TRUE(r.speed.has_value());
+    EXPECT_NEAR(*r.speed / p.mean_speed, 1.0, 0.01);
+    EXPECT_EQ(r.vehicles, 7);
+    const std::optional<BogiePassage> cabin = reference_bogie(r, catalogue, (p.accel.size() - 1) / p.fs);
+    ASSERT_TRUE(cabin.has_value());
+    ASSERT_GE(p.cabin_bogie, 0);
+    EXPECT_NEAR(cabin->t_center, p.bogies[static_cast<size_t>(p.cabin_bogie)].t_center, 0.2 / p.mean_speed);
+  }
+}
+
+TEST(TrainRecognition, AnEmuOfNoCatalogueTypeIsUnknownWithoutSpeed) {
+  const TrainCatalogue catalogue = x2_and_emu_catalogue();
+  synth::PassageSpec spec;
+  spec.train = "EMU4", spec.speed = 40.0, spec.noise_rms = 0.03, spec.seed = 5;  // 26.25 m cars
+  synth::Passage p;
+  const TrainRecognition r = recognise(catalogue, spec, p);
+  EXPECT_EQ(r.train_type, "unknown");
+  EXPECT_FALSE(r.speed.has_value());
+  EXPECT_FALSE(r.note.empty());
+}
+
+TEST(TrainRecognition, QuietRecordingIsUnknown) {
+  const TrainCatalogue catalogue = x2_and_emu_catalogue();
+  DetectionSignal signal;
+  ASSERT_TRUE(make_detection_signal(Vec::Zero(16000), 2000, signal).ok());
+  TrainRecognition r;
+  ASSERT_TRUE(recognise_train(signal, catalogue, r).ok());
+  EXPECT_EQ(r.train_type, "unknown");
+  EXPECT_FALSE(r.speed.has_value());
+}
+
+}  // namespace
+}  // namespace railcm
