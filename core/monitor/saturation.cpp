@@ -15,4 +15,11 @@ Status is_saturated(ConstVecRef accel, double range_g, bool& saturated) {
   return Status::Ok();
 }
 
+bool shows_clipping(ConstVecRef accel) {
+  if (accel.size() == 0) return false;
+  const double top = accel.cwiseAbs().maxCoeff();
+  if (!(top > 0)) return false;
+  return (accel.array().abs() == top).count() >= kMinClippedSamples;
+}
+
 }  // namespace railcm

@@ -17,4 +17,10 @@ inline constexpr double kClipShareOfRange = 0.9999;
 // saturated = true when any |sample| >= kClipShareOfRange * range_g * g. range_g > 0.
 Status is_saturated(ConstVecRef accel, double range_g, bool& saturated);
 
+// Whether a recording of unknown range shows clipping: its largest |sample| held by at least
+// kMinClippedSamples samples (a clipping recorder repeats its rail value; a free peak, sampled
+// at 2 kHz in float32, does not repeat its exact value).
+inline constexpr int kMinClippedSamples = 3;
+bool shows_clipping(ConstVecRef accel);
+
 }  // namespace railcm

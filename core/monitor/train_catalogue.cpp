@@ -112,6 +112,25 @@ Status TrainCatalogue::add_train(const TrainTypeRow& row) {
   return Status::Ok();
 }
 
+bool unit_is_palindrome(const TrainType& type, const TrainCatalogue& catalogue) {
+  auto symmetric = [&](int k) {
+    const VehicleType& v = catalogue.vehicles()[k];
+    const size_t n = v.axles.size();
+    for (size_t j = 0; j < n; ++j) {
+      if (std::fabs(v.length - v.axles[n - 1 - j] - v.axles[j]) > 0.01) return false;
+    }
+    return true;
+  };
+  const size_t groups = type.groups.size();
+  for (size_t g = 0; g < groups; ++g) {
+    const VehicleGroup& a = type.groups[g];
+    const VehicleGroup& b = type.groups[groups - 1 - g];
+    if (a.vehicles != b.vehicles || a.min_count != b.min_count || a.max_count != b.max_count) return false;
+    if (!std::all_of(a.vehicles.begin(), a.vehicles.end(), symmetric)) return false;
+  }
+  return true;
+}
+
 int TrainCatalogue::vehicle_index(std::string_view id) const {
   for (size_t k = 0; k < vehicles_.size(); ++k) {
     if (vehicles_[k].id == id) return static_cast<int>(k);

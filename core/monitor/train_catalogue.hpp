@@ -62,6 +62,13 @@ inline constexpr int kMaxGroupsPerUnit = 20;
 inline constexpr int kMaxUnits = 8;
 inline constexpr int kMaxGroupCount = 200;
 
+class TrainCatalogue;
+
+// Whether a type's unit reads the same either way round (its groups mirror each other and every
+// vehicle in them is symmetric, as a Regina unit of two alike cars): the axles then cannot tell
+// which way a unit runs, and its reference bogie's 'front' and 'rear' are taken as it runs.
+bool unit_is_palindrome(const TrainType& type, const TrainCatalogue& catalogue);
+
 class TrainCatalogue {
  public:
   // Each checks the row and says what is wrong with it, naming the row's id.

@@ -27,6 +27,7 @@ constexpr double kOverSpeed = 1.15;
 constexpr double kMaxSpeedChange = 0.03;
 constexpr double kMergeCheckFactor = 2.25;
 constexpr double kMinPairSeparation = 0.035;  // s
+constexpr double kMinAxleTravel = 1.2;         // m
 
 // One axle of a unit as it passes, in the unit's orientation.
 struct Slot {
@@ -207,7 +208,7 @@ bool group_counts_hold(const TrainType& type, const std::vector<Slot>& slots, co
 // bogies' centres, where that pull cancels, within kGapToleranceFixed + kGapToleranceShare × d.
 // rms: of the centre distances' errors, m; rms_tolerance: of their tolerances.
 bool distances_within(const std::vector<Slot>& slots, const std::vector<double>& t, const Reading& r,
-                      const Profile& fitted, double& rms, double& rms_tolerance, int& centre_gaps) {
+                      const Profile& fitted, double scale, double& rms, double& rms_tolerance, int& centre_gaps) {
   bool within = true;
   std::vector<double> train_centres, fitted_centres;
   std::vector<bool> single;  // a centre that is an axle alone
@@ -219,7 +220,7 @@ bool distances_within(const std::vector<Slot>& slots, const std::vector<double>&
     const bool bogie_goes_on = i + 1 < t.size() && r.gaps[i] < kMaxBogieWheelbase && !slots[r.slots[i + 1]].vehicle_first;
     if (bogie_goes_on) {
       const double err = fitted.position(t[i + 1]) - fitted.position(t[i]) - r.gaps[i];
-      within = within && std::fabs(err) <= kWheelbaseToleranceFixed + kWheelbaseToleranceShare * r.gaps[i];
+      within = within && std::fabs(err) <= scale * (kWheelbaseToleranceFixed + kWheelbaseToleranceShare * r.gaps[i]);
       continue;
     }
     train_centres.push_back(train_sum / in_bogie), fitted_centres.push_back(fitted_sum / in_bogie);
@@ -230,7 +231,7 @@ bool distances_within(const std::vector<Slot>& slots, const std::vector<double>&
   for (size_t k = 1; k < train_centres.size(); ++k) {
     const double d = train_centres[k] - train_centres[k - 1];
     const double err = fitted_centres[k] - fitted_centres[k - 1] - d;
-    const double limit = single[k] && single[k - 1] ? single_axle_tolerance(d) : accept_tolerance(d);
+    const double limit = scale * (single[k] && single[k - 1] ? single_axle_tolerance(d) : accept_tolerance(d));
     sum += err * err;
     tolerance += limit * limit;
     within = within && std::fabs(err) <= limit;
@@ -243,7 +244,7 @@ bool distances_within(const std::vector<Slot>& slots, const std::vector<double>&
 
 // Reads the axles as `type` from the hypothesis speed v0, refits, and judges the reading.
 Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const std::vector<double>& t, double duration,
-                  double v0) {
+                  double v0, double scale) {
   Verdict best;
   Profile profile{t.front(), 0.0, v0, 0.0};
   for (int pass = 0; pass < 3; ++pass) {
@@ -258,7 +259,7 @@ Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const s
     if (!fit_profile(t, r.gaps, fitted)) break;
     Verdict v;
     v.reading = r, v.profile = fitted, v.start_open = start_open, v.end_open = end_open;
-    v.within = distances_within(slots, t, r, fitted, v.rms, v.rms_tolerance, v.centre_gaps);
+    v.within = distances_within(slots, t, r, fitted, scale, v.rms, v.rms_tolerance, v.centre_gaps);
     const double span = t.back() - t.front();
     v.mean_speed = (fitted.position(t.back()) - fitted.position(t.front())) / span;
     const double dv = 2 * fitted.c2 * span;
@@ -300,8 +301,10 @@ bool group_counts_hold(const TrainType& type, const std::vector<Slot>& slots, co
 }
 
 // Local maxima of band that reach kAxleShare of the typical pulse, as times refined between
-// samples.
-std::vector<double> axle_peaks(const Vec& band, double rate) {
+// samples. A violent impact's ringing can split one pulse into two peaks: peaks closer than
+// kMinAxleTravel of travel at the band's speed v are one axle, at their mean time (catalogue
+// axles are 1.8 m apart or more, and a band serves speeds up to 1.5 v).
+std::vector<double> axle_peaks(const Vec& band, double rate, double v) {
   std::vector<Eigen::Index> at;
   double top = 0;
   for (Eigen::Index i = 1; i + 1 < band.size(); ++i) {
@@ -315,8 +318,18 @@ std::vector<double> axle_peaks(const Vec& band, double rate) {
   if (strong.empty()) return times;
   std::nth_element(strong.begin(), strong.begin() + strong.size() * 3 / 4, strong.end());
   const double threshold = kAxleShare * strong[strong.size() * 3 / 4];
+  const double merge = kMinAxleTravel / v;
+  bool merged_last = false;
   for (Eigen::Index i : at) {
-    if (band[i] >= threshold) times.push_back((static_cast<double>(i) + peak_offset(band, i)) / rate);
+    if (band[i] < threshold) continue;
+    const double t = (static_cast<double>(i) + peak_offset(band, i)) / rate;
+    if (!times.empty() && !merged_last && t - times.back() < merge) {
+      times.back() = 0.5 * (times.back() + t);
+      merged_last = true;
+    } else {
+      times.push_back(t);
+      merged_last = false;
+    }
   }
   return times;
 }
@@ -329,7 +342,7 @@ std::vector<double> axle_peaks(const Vec& band, double rate) {
 bool axles_merged(const DetectionSignal& signal, const std::vector<double>& t, double v) {
   Vec band;
   if (!quasi_static_band(signal.samples, signal.rate, kMergeCheckFactor * v, band).ok()) return false;
-  const std::vector<double> fine = axle_peaks(band, signal.rate);
+  const std::vector<double> fine = axle_peaks(band, signal.rate, kMergeCheckFactor * v);
   size_t pairs = 0;
   for (double x : t) {
     const auto after = std::lower_bound(fine.begin(), fine.end(), x);
@@ -348,7 +361,8 @@ struct TypeResult {
 
 // The best accepted reading of t as each type.
 std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const std::vector<std::vector<Slot>>& slots,
-                                          const std::vector<double>& t, double duration, double v_lo, double v_hi) {
+                                          const std::vector<double>& t, double duration, double v_lo, double v_hi,
+                                          double scale) {
   std::vector<TypeResult> results;
   const size_t n = t.size();
   const double anchors[] = {t[1] - t[0], t[n / 2] - t[n / 2 - 1]};
@@ -368,7 +382,7 @@ std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const
     }
     TypeResult best{static_cast<int>(k), {}, {}};
     for (double v : speeds) {
-      Verdict verdict = try_speed(type, slots[k], t, duration, v);
+      Verdict verdict = try_speed(type, slots[k], t, duration, v, scale);
       verdict.accepted = verdict.accepted && verdict.mean_speed >= v_lo && verdict.mean_speed <= v_hi;
       if (verdict.accepted && (!best.verdict.accepted || verdict.rms < best.verdict.rms)) best.verdict = verdict;
     }
@@ -417,8 +431,9 @@ Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& cata
   return TrainRecogniser(catalogue).recognise(signal, out);
 }
 
-Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognition& out) const {
+Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognition& out, bool clipped) const {
   out = TrainRecognition();
+  const double scale = clipped ? kClippedToleranceScale : 1.0;
   const TrainCatalogue& catalogue = catalogue_;
   const std::vector<std::vector<Slot>>& slots = slots_->of_type;
   const double rate = signal.rate;
@@ -429,11 +444,11 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
   for (double v = kLadderTop; v * std::sqrt(kLadderStep) >= kMinSpeed; v /= kLadderStep) {
     Vec band;
     RAILCM_RETURN_IF_ERROR(quasi_static_band(signal.samples, rate, v, band));
-    const std::vector<double> t = axle_peaks(band, rate);
+    const std::vector<double> t = axle_peaks(band, rate, v);
     most_axles = std::max(most_axles, t.size());
     if (t.size() < static_cast<size_t>(kMinRecognisedAxles)) continue;
     const double half = std::sqrt(kLadderStep) * kLadderOverlap;
-    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, t, duration, v / half, v * half);
+    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, t, duration, v / half, v * half, scale);
     for (TypeResult& r : found) {
       r.axle_times = t;
       auto same = std::find_if(results.begin(), results.end(), [&](const TypeResult& x) { return x.type == r.type; });
@@ -456,9 +471,9 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     Vec refined_band;
     const double v = results.front().verdict.mean_speed;
     if (quasi_static_band(signal.samples, rate, v, refined_band).ok()) {
-      const std::vector<double> t = axle_peaks(refined_band, rate);
+      const std::vector<double> t = axle_peaks(refined_band, rate, v);
       if (t.size() >= static_cast<size_t>(kMinRecognisedAxles)) {
-        std::vector<TypeResult> again = read_as_each_type(catalogue, slots, t, duration, v / 1.1, v * 1.1);
+        std::vector<TypeResult> again = read_as_each_type(catalogue, slots, t, duration, v / 1.1, v * 1.1, scale);
         for (TypeResult& r : again) {
           if (r.type == results.front().type && r.verdict.rms <= results.front().verdict.rms * 1.5) {
             r.axle_times = t;
@@ -484,34 +499,6 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
   }
   describe(catalogue, slots[results[0].type], out.axle_times, results[0], out);
   return Status::Ok();
-}
-
-std::vector<BogiePassage> recognised_bogies(const TrainRecognition& r, const TrainCatalogue& catalogue) {
-  std::vector<BogiePassage> bogies;
-  std::vector<double> positions;
-  for (size_t i = 0; i < r.axles.size();) {
-    size_t j = i + 1;
-    const VehicleType& v = catalogue.vehicles()[r.axles[i].vehicle_type];
-    while (j < r.axles.size() && r.axles[j].vehicle == r.axles[i].vehicle &&
-           std::fabs(v.axles[r.axles[j].axle] - v.axles[r.axles[j - 1].axle]) < kMaxBogieWheelbase) {
-      ++j;
-    }
-    BogiePassage b;
-    double t = 0, x = 0;
-    for (size_t k = i; k < j; ++k) t += r.axles[k].time, x += r.axles[k].position;
-    b.t_center = t / static_cast<double>(j - i);
-    positions.push_back(x / static_cast<double>(j - i));
-    const double half = 0.5 * kBogieWindowLength / *r.speed;
-    b.t0 = b.t_center - half, b.t1 = b.t_center + half;
-    b.strength = 1;
-    bogies.push_back(b);
-    i = j;
-  }
-  for (size_t k = 0; k < bogies.size(); ++k) {
-    bogies[k].dist_prev = k > 0 ? positions[k] - positions[k - 1] : NAN;
-    bogies[k].dist_next = k + 1 < bogies.size() ? positions[k + 1] - positions[k] : NAN;
-  }
-  return bogies;
 }
 
 std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const TrainCatalogue& catalogue,
@@ -544,24 +531,32 @@ std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const Tra
       lookalike = lookalike || same || mirrored;
     }
   }
+  const bool as_it_runs = unit_is_palindrome(type, catalogue);
   for (size_t i = 0; i < r.axles.size(); ++i) {
     if (r.axles[i].vehicle_type != type.reference_vehicle) continue;
+    size_t end = i;  // the vehicle's recorded axles are [i, end]
+    while (end + 1 < r.axles.size() && r.axles[end + 1].vehicle == r.axles[i].vehicle) ++end;
+    // Whether the wanted bogie leads the vehicle as it runs.
+    const bool wanted_leads = (type.reference_bogie == ReferenceBogie::kFront) != (r.axles[i].reversed && !as_it_runs);
     if (lookalike) {
       const bool first_vehicle = r.axles[i].vehicle == 0 && r.starts_in_view;
       const bool last_vehicle = r.axles[i].vehicle == r.axles.back().vehicle && r.ends_in_view;
-      // The wanted bogie must be the train's first (last) one.
-      const bool wanted_leads = (type.reference_bogie == ReferenceBogie::kFront) != r.axles[i].reversed;
       if (!((first_vehicle && wanted_leads) || (last_vehicle && !wanted_leads))) {
-        while (i + 1 < r.axles.size() && r.axles[i + 1].vehicle == r.axles[i].vehicle) ++i;
+        i = end;
         continue;
       }
     }
+    // The bogie's axles as listed, or, for a unit that reads the same either way, as it runs.
+    std::vector<int> axles = wanted;
+    if (as_it_runs && r.axles[i].reversed) {
+      for (int& a : axles) a = n - 1 - a;
+    }
     double sum = 0;
     size_t found = 0;
-    for (size_t k = i; k < r.axles.size() && r.axles[k].vehicle == r.axles[i].vehicle; ++k) {
-      if (std::find(wanted.begin(), wanted.end(), r.axles[k].axle) != wanted.end()) sum += r.axles[k].time, ++found;
+    for (size_t k = i; k <= end; ++k) {
+      if (std::find(axles.begin(), axles.end(), r.axles[k].axle) != axles.end()) sum += r.axles[k].time, ++found;
     }
-    if (found == wanted.size()) {
+    if (found == axles.size()) {
       BogiePassage b;
       b.t_center = sum / static_cast<double>(found);
       const double half = 0.5 * kBogieWindowLength / *r.speed;
@@ -569,8 +564,7 @@ std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const Tra
       b.strength = 1;
       if (b.t0 >= 0 && b.t1 <= duration) return b;
     }
-    // Skip the rest of this vehicle.
-    while (i + 1 < r.axles.size() && r.axles[i + 1].vehicle == r.axles[i].vehicle) ++i;
+    i = end;
   }
   return std::nullopt;
 }

@@ -46,6 +46,7 @@ inline constexpr double kGapToleranceFixed = 0.15;  // m
 inline constexpr double kGapToleranceShare = 0.008;
 // Between two axles that are each alone (two-axle wagons), no neighbour's pulse pulls at either.
 inline constexpr double kSingleAxleToleranceFixed = 0.08;  // m
+inline constexpr double kClippedToleranceScale = 1.6;
 inline constexpr double kWheelbaseToleranceFixed = 0.1;  // m, within a bogie
 inline constexpr double kWheelbaseToleranceShare = 0.1;
 // Two types that both fit: the better decides when its reading's n centre distances have squared
@@ -95,7 +96,10 @@ class TrainRecogniser {
   ~TrainRecogniser();
   TrainRecogniser(const TrainRecogniser&) = delete;
   TrainRecogniser& operator=(const TrainRecogniser&) = delete;
-  Status recognise(const DetectionSignal& signal, TrainRecognition& out) const;
+  // clipped: the recording reached the sensor's range; its distance tolerances are then
+  // kClippedToleranceScale times as wide (a clipped impact bends the quasi-static band).
+  Status recognise(const DetectionSignal& signal, TrainRecognition& out, bool clipped = false) const;
+  const TrainCatalogue& catalogue() const { return catalogue_; }
 
  private:
   struct Slots;
@@ -103,10 +107,8 @@ class TrainRecogniser {
   std::unique_ptr<const Slots> slots_;
 };
 
-// The bogies of a recognised reading (axles of one vehicle closer than kMaxBogieWheelbase form a
-// bogie; an axle alone is a bogie of its own), for the reconstruction's at-rest points.
+// Axles of one vehicle closer than this form a bogie (the others are bogies of their own).
 inline constexpr double kMaxBogieWheelbase = 4.0;  // m
-std::vector<BogiePassage> recognised_bogies(const TrainRecognition& r, const TrainCatalogue& catalogue);
 
 // The reference bogie's passage (its centre and 10 m of travel around it) of the first vehicle of
 // the type's reference_vehicle in time whose bogie the recording holds whole; none when the type

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/monitor/bogie_detection.hpp"
+#include "core/monitor/saturation.hpp"
 #include "core/monitor/train_recognition.hpp"
 #include "fixtures/synth/passage_synth.hpp"
 
@@ -86,6 +87,20 @@ TEST(TrainRecognition, AnEmuOfNoCatalogueTypeIsUnknownWithoutSpeed) {
   EXPECT_EQ(r.train_type, "unknown");
   EXPECT_FALSE(r.speed.has_value());
   EXPECT_FALSE(r.note.empty());
+}
+
+TEST(TrainCatalogue, AUnitOfAlikeSymmetricCarsReadsTheSameEitherWay) {
+  const TrainCatalogue catalogue = x2_and_emu_catalogue();
+  EXPECT_FALSE(unit_is_palindrome(catalogue.trains()[0], catalogue));  // power car at one end only
+  EXPECT_TRUE(unit_is_palindrome(catalogue.trains()[1], catalogue));   // two alike Regina cars
+}
+
+TEST(TrainRecognition, ClippingShowsAsARepeatedRailValue) {
+  Vec x(2000);
+  for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = 100.0 * std::sin(0.01 * static_cast<double>(i)) + 0.37 * std::sin(0.7 * i);
+  EXPECT_FALSE(shows_clipping(x));
+  EXPECT_TRUE(shows_clipping(x.cwiseMin(80.0).cwiseMax(-80.0)));
+  EXPECT_FALSE(shows_clipping(Vec::Zero(100)));
 }
 
 TEST(TrainRecognition, QuietRecordingIsUnknown) {
