@@ -11,7 +11,7 @@
 
 namespace railcm::geo {
 
-// S1002 sections A (field side) .. H (flange back), as in facts.md.
+// S1002 sections A (field side) .. H (flange back), as EN 13715 defines them.
 inline constexpr int kS1002SectionCount = 8;
 
 // Lower bound (m) of each section A..H; section A extends to the field side without bound.

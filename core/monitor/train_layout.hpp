@@ -1,6 +1,6 @@
 // Recognising an X2 set from its bogie pattern and finding the cabin-car bogie.
 //
-// X2 distances between bogie centres (../shared/reference/facts.md): power car 8.975 m; power
+// X2 distances between bogie centres (published; docs/train_types.md): power car 8.975 m; power
 // car to first coach 8.0125 m ((17.75 - 8.975)/2 + (24.95 - 17.7)/2); within a coach or the
 // cabin car 17.7 m; between coaches 7.25 m (24.95 - 17.7). The cabin-car bogie is the outer
 // bogie of the driving trailer, at the end opposite the power car (conventions.md).

@@ -1,5 +1,5 @@
 // Normal wheel-rail contact: Hertz, delta = G Q^(2/3) with G = 3.86 R^-0.115 1e-8 m/N^(2/3)
-// (facts.md, worn tread), or the paper's linearised Hertz, k = 1.5 P0^(1/3) / G, tangent to
+// (worn tread), or the paper's linearised Hertz, k = 1.5 P0^(1/3) / G, tangent to
 // Hertz at the static wheel load P0. Both are unilateral: no compression, no force.
 // A series flexibility c (the rail element's local flexibility at the contact point) can be
 // added: the law then solves delta = delta_contact(Q) + c Q.

@@ -37,7 +37,7 @@ double bearer_length(double x, double crossing_ratio) {
 
 BeamSection rail_60e1_section(bool euler_bernoulli) {
   const double E = 210e9, nu = 0.3, area = 76.70e-4, inertia = 3038e-8, mass = 60.21;
-  const double shear_coefficient = 0.4;  // facts.md: 0.34-0.4 for rail sections
+  const double shear_coefficient = 0.4;  // 0.34-0.4 for rail sections
   const double density = mass / area;
   BeamSection s;
   s.EI = E * inertia;

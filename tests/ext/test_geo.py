@@ -1,5 +1,5 @@
 """geo_* functions and the simulator with stored geometry (issue 5), against independent
-references: the S1002 sectional definition written out here from facts.md, closed forms of the
+references: the S1002 sectional definition (EN 13715) written out here, closed forms of the
 nominal crossing (fixtures/geometry/nominal_crossing.md), least-squares lines fitted here with
 numpy to the trajectory geo_trajectory returns, and the nominal design against its own scan
 (railcm-geometry's scanner-like cloud through geo_import_scan)."""
@@ -18,7 +18,7 @@ GEOMETRY = os.path.join(BUILD_DIR, "railcm-geometry")
 
 
 def s1002_mm(y):
-    """facts.md's S1002 sections A..H: z in mm at y in mm (flange at negative y)."""
+    """EN 13715's S1002 sections A..H: z in mm at y in mm (flange at negative y)."""
     if y >= 32.15796:
         return 1.364323640 - 0.066666667 * y
     if y >= -26:

@@ -17,7 +17,7 @@ double foundation_modulus(const SimParams& p) {
   return seat / p.sleeper_spacing;
 }
 
-// Infinite Euler-Bernoulli beam on a Winkler foundation (facts.md).
+// Infinite Euler-Bernoulli beam on a Winkler foundation (Hetényi).
 double winkler_euler(double force, double ei, double k) {
   const double beta = std::pow(k / (4 * ei), 0.25);
   return force * beta / (2 * k);

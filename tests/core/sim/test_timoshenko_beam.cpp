@@ -56,7 +56,7 @@ TEST(TimoshenkoBeam, PinnedPinnedFrequencyOfA60E1SpanMatchesTimoshenkoTheory) {
     previous_error = error;
   }
   EXPECT_LT(previous_error, 1e-3) << "32 elements still " << previous_error << " above";
-  // Shear and rotary inertia bring the Euler-Bernoulli estimate down (facts.md).
+  // Shear and rotary inertia bring the Euler-Bernoulli estimate down.
   EXPECT_LT(exact, 0.85 * euler) << "Timoshenko " << exact << " Hz vs Euler-Bernoulli " << euler << " Hz";
 }
 

@@ -1,4 +1,4 @@
-// The passage truth against geometry written out here from facts.md (not from the
+// The passage truth against geometry written out here from the published X2 data (not from the
 // library): axle times, bogie list, neighbour distances, the cabin-car bogie, partial
 // recordings, the mean speed.
 #include <gtest/gtest.h>
@@ -13,7 +13,7 @@ namespace {
 
 struct Car { double length, centres; bool power, cabin; };
 
-// facts.md: power car 17.75 m / 8.975 m, coaches and cabin car 24.95 m / 17.7 m, 2.9 m bogies.
+// Published X2 data: power car 17.75 m / 8.975 m, coaches and cabin car 24.95 m / 17.7 m, 2.9 m bogies.
 std::vector<Car> x2_cars(int coaches, bool power_leading) {
   std::vector<Car> cars;
   const Car power{17.75, 8.975, true, false}, coach{24.95, 17.7, false, false},

@@ -81,7 +81,7 @@ TEST_P(WinklerTest, BetaAndDeflectionFollowFromThePaperTable4) {
   const double beta = std::pow(k / (4 * EI), 0.25);
   EXPECT_NEAR(s.beta, beta, 1e-12 * beta);
   const double wheel = 15.5e3 * 9.80665 / 2;
-  const double rail_deflection = wheel * beta / (2 * k);  // facts.md: w0 = F*beta/(2k)
+  const double rail_deflection = wheel * beta / (2 * k);  // Hetényi: w0 = F*beta/(2k)
   EXPECT_NEAR(15.5e3 * 9.80665 * s.w1, rail_deflection * pad / (pad + ballast_seat), 1e-12);
 }
 
