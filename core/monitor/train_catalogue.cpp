@@ -112,15 +112,19 @@ Status TrainCatalogue::add_train(const TrainTypeRow& row) {
   return Status::Ok();
 }
 
+bool same_axles(const VehicleType& a, const VehicleType& b, bool mirrored) {
+  constexpr double kSame = 0.01;  // m
+  const size_t n = a.axles.size();
+  if (b.axles.size() != n || std::fabs(a.length - b.length) > kSame) return false;
+  for (size_t j = 0; j < n; ++j) {
+    const double other = mirrored ? b.length - b.axles[n - 1 - j] : b.axles[j];
+    if (std::fabs(a.axles[j] - other) > kSame) return false;
+  }
+  return true;
+}
+
 bool unit_is_palindrome(const TrainType& type, const TrainCatalogue& catalogue) {
-  auto symmetric = [&](int k) {
-    const VehicleType& v = catalogue.vehicles()[k];
-    const size_t n = v.axles.size();
-    for (size_t j = 0; j < n; ++j) {
-      if (std::fabs(v.length - v.axles[n - 1 - j] - v.axles[j]) > 0.01) return false;
-    }
-    return true;
-  };
+  auto symmetric = [&](int k) { return same_axles(catalogue.vehicles()[k], catalogue.vehicles()[k], true); };
   const size_t groups = type.groups.size();
   for (size_t g = 0; g < groups; ++g) {
     const VehicleGroup& a = type.groups[g];

@@ -64,6 +64,10 @@ inline constexpr int kMaxGroupCount = 200;
 
 class TrainCatalogue;
 
+// Whether two vehicle types have the same length and axles within 1 cm, `b` as listed or, with
+// mirrored, turned round (b's axles measured from its rear). same_axles(v, v, true): v is symmetric.
+bool same_axles(const VehicleType& a, const VehicleType& b, bool mirrored);
+
 // Whether a type's unit reads the same either way round (its groups mirror each other and every
 // vehicle in them is symmetric, as a Regina unit of two alike cars): the axles then cannot tell
 // which way a unit runs, and its reference bogie's 'front' and 'rear' are taken as it runs.

@@ -522,13 +522,7 @@ std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const Tra
   for (const VehicleGroup& g : type.groups) {
     for (int k : g.vehicles) {
       const VehicleType& w = catalogue.vehicles()[k];
-      if (k == type.reference_vehicle || w.axles.size() != v.axles.size() || std::fabs(w.length - v.length) > 0.01) continue;
-      bool same = true, mirrored = true;
-      for (int j = 0; j < n; ++j) {
-        same = same && std::fabs(w.axles[j] - v.axles[j]) <= 0.01;
-        mirrored = mirrored && std::fabs(w.length - w.axles[n - 1 - j] - v.axles[j]) <= 0.01;
-      }
-      lookalike = lookalike || same || mirrored;
+      lookalike = lookalike || (k != type.reference_vehicle && (same_axles(v, w, false) || same_axles(v, w, true)));
     }
   }
   const bool as_it_runs = unit_is_palindrome(type, catalogue);
