@@ -18,10 +18,6 @@ inline synth::Passage make_passage(const synth::PassageSpec& spec) {
   return passage;
 }
 
-inline Vec recorded(const synth::Passage& passage) {
-  Vec x(static_cast<Eigen::Index>(passage.accel.size()));
-  for (size_t i = 0; i < passage.accel.size(); ++i) x[static_cast<Eigen::Index>(i)] = passage.accel[i];
-  return x;
-}
+using synth::recorded;
 
 }  // namespace railcm::test

@@ -7,7 +7,7 @@
 #include "core/monitor/bogie_detection.hpp"
 #include "core/monitor/saturation.hpp"
 #include "core/monitor/train_recognition.hpp"
-#include "fixtures/synth/passage_synth.hpp"
+#include "tests/core/monitor/synth_cases.hpp"
 
 namespace railcm {
 namespace {
@@ -49,11 +49,9 @@ TEST(TrainCatalogue, RefusesBadRowsNamingThem) {
 }
 
 TrainRecognition recognise(const TrainCatalogue& catalogue, const synth::PassageSpec& spec, synth::Passage& p) {
-  EXPECT_TRUE(synth::synthesize(spec, p).ok());
-  Vec accel(static_cast<Eigen::Index>(p.accel.size()));
-  for (size_t i = 0; i < p.accel.size(); ++i) accel[static_cast<Eigen::Index>(i)] = p.accel[i];
+  p = test::make_passage(spec);
   DetectionSignal signal;
-  EXPECT_TRUE(make_detection_signal(accel, p.fs, signal).ok());
+  EXPECT_TRUE(make_detection_signal(test::recorded(p), p.fs, signal).ok());
   TrainRecognition r;
   EXPECT_TRUE(recognise_train(signal, catalogue, r).ok());
   return r;
