@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/format.hpp"
+#include "core/io/json_text.hpp"
 #include "core/monitor/bogie_detection.hpp"
 #include "core/monitor/indicator.hpp"
 #include "core/monitor/motion_reconstruction.hpp"
@@ -87,22 +88,6 @@ void cm_cabin_bogie(Call& call) {
   call.result_text("{\"t0\":" + fmt_num(b.t0) + ",\"t1\":" + fmt_num(b.t1) + ",\"t_center\":" + fmt_num(b.t_center) + "}");
 }
 
-std::string json_string(const std::string& text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
 
 std::string json_number(const std::optional<double>& value) {
   return value && std::isfinite(*value) ? fmt_num(*value) : "null";
@@ -117,7 +102,7 @@ void cm_metrics(Call& call) {
   PassageMetrics m;
   call.check(compute_passage_metrics(accel, input, m));
   std::string json = "{\"method_version\":" + std::to_string(kMethodVersion);
-  json += ",\"train_type\":" + json_string(m.train_type);
+  json += ",\"train_type\":" + json_quoted(m.train_type);
   json += ",\"flags\":" + std::to_string(m.flags);
   json += ",\"saturated\":" + std::string(m.saturated ? "1" : "0");
   json += ",\"speed\":" + json_number(m.speed);
@@ -128,7 +113,7 @@ void cm_metrics(Call& call) {
   json += ",\"c_u\":" + json_number(m.c_u) + ",\"c_v\":" + json_number(m.c_v) + ",\"c_a\":" + json_number(m.c_a);
   json += ",\"lambda1\":" + fmt_num(input.lambda_long) + ",\"lambda2\":" + fmt_num(input.lambda_short);
   json += ",\"f_highpass\":" + json_number(m.f_highpass);
-  json += ",\"note\":" + (m.note.empty() ? std::string("null") : json_string(m.note)) + "}";
+  json += ",\"note\":" + (m.note.empty() ? std::string("null") : json_quoted(m.note)) + "}";
   call.result_text(json);
 }
 

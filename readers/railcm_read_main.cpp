@@ -14,6 +14,7 @@
 
 #include "core/format.hpp"
 #include "core/io/bounded_file.hpp"
+#include "core/io/json_text.hpp"
 #include "readers/hdf5_recording.hpp"
 #include "readers/wav_recording.hpp"
 
@@ -39,25 +40,9 @@ bool parse_finite(const char* text, double& value) {
   return *text != '\0' && end && *end == '\0' && errno == 0 && std::isfinite(value);
 }
 
-// JSON string contents; bytes outside ASCII are written as \u00XX (names in a damaged file
-// need not be UTF-8), so the line is always valid JSON.
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20 || c >= 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
+// Names in a damaged file need not be UTF-8: bytes outside ASCII are escaped, so the line is
+// always valid JSON.
+std::string json_string(const std::string& s) { return railcm::json_quoted(s, railcm::NonAscii::kEscape); }
 
 std::string exact(double v) {
   char buf[40];
