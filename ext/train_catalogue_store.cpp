@@ -58,13 +58,16 @@ class Query {
 
 // The JSON columns are checked here, one row at a time, so that a malformed row is named and
 // left out rather than failing every query over the table.
-constexpr const char* kVehicles =
+// The rows are read up to one past the catalogue's limits, so that a table of any size costs
+// only that much (add_vehicle and add_train refuse the one past, once).
+const std::string kVehicles =
     "SELECT vehicle_type_id, length, axle_load, axles, coalesce(json_valid(axles) AND json_type(axles) = 'array', 0) "
-    "FROM vehicle_types ORDER BY vehicle_type_id";
+    "FROM vehicle_types ORDER BY vehicle_type_id LIMIT " + std::to_string(kMaxCatalogueVehicles + 1);
 constexpr const char* kAxles = "SELECT json_type(value) IN ('integer', 'real'), value FROM json_each(?1) ORDER BY key";
-constexpr const char* kTrains =
+const std::string kTrains =
     "SELECT train_type_id, category, formation, reference_vehicle, reference_bogie, max_speed, "
-    "coalesce(json_valid(formation) AND json_type(formation) = 'object', 0) FROM train_types ORDER BY train_type_id";
+    "coalesce(json_valid(formation) AND json_type(formation) = 'object', 0) FROM train_types ORDER BY train_type_id "
+    "LIMIT " + std::to_string(kMaxCatalogueTrains + 1);
 constexpr const char* kUnits =
     "SELECT json_type(?1, '$.units') = 'array' AND json_array_length(?1, '$.units') = 2, "
     "json_extract(?1, '$.units[0]'), json_extract(?1, '$.units[1]'), json_type(?1, '$.groups') = 'array'";
@@ -125,7 +128,7 @@ bool has_train_catalogue(sqlite3* db) {
 Status load_train_catalogue(sqlite3* db, LoadedCatalogue& out) {
   out = LoadedCatalogue();
   {
-    Query q(db, kVehicles);
+    Query q(db, kVehicles.c_str());
     while (q.step()) {
       VehicleType v;
       v.id = q.text(0);
@@ -141,7 +144,7 @@ Status load_train_catalogue(sqlite3* db, LoadedCatalogue& out) {
     }
     RAILCM_RETURN_IF_ERROR(q.status());
   }
-  Query q(db, kTrains);
+  Query q(db, kTrains.c_str());
   while (q.step()) {
     TrainTypeRow row;
     row.id = q.text(0);
