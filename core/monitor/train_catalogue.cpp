@@ -88,6 +88,17 @@ Status TrainCatalogue::add_train(const TrainTypeRow& row) {
     }
     t.groups.push_back(std::move(out));
   }
+  long long slots = 0;
+  for (const VehicleGroup& g : t.groups) {
+    long long axles = 0;
+    for (int k : g.vehicles) axles += static_cast<long long>(vehicles_[k].axles.size());
+    slots += 2 * axles * (g.max_count <= kMaxCountedGroup ? g.max_count : 1);
+  }
+  if (slots > kMaxTrainSlots) {
+    return Status::Error(what + ": its formation makes " + std::to_string(slots) + " axle slots to read, at most " +
+                         std::to_string(kMaxTrainSlots) + " (fewer alternatives, or groups of more than " +
+                         std::to_string(kMaxCountedGroup) + " vehicles)");
+  }
   if (row.reference_vehicle.empty() != row.reference_bogie.empty()) {
     return Status::Error(what + ": reference_vehicle and reference_bogie go together (both or neither)");
   }

@@ -61,6 +61,12 @@ inline constexpr int kMaxGroupVehicles = 50;
 inline constexpr int kMaxGroupsPerUnit = 20;
 inline constexpr int kMaxUnits = 8;
 inline constexpr int kMaxGroupCount = 200;
+// The recogniser reads a type as axle slots: both orientations of every vehicle of every group,
+// once per count for groups of at most kMaxCountedGroup vehicles (train_recognition.hpp). A type
+// of more than kMaxTrainSlots slots is refused, so that its reading's work and memory stay
+// bounded (kMaxTrainSlots × kMaxReadAxles entries at most).
+inline constexpr int kMaxCountedGroup = 12;
+inline constexpr int kMaxTrainSlots = 8192;
 
 class TrainCatalogue;
 

@@ -42,10 +42,10 @@ struct Slot {
   std::vector<std::pair<int, double>> next;  // slot, distance to it (m)
 };
 
-// Groups of at most this many vehicles are counted by the dynamic programme itself (a slot per
-// count), so that vehicles of equal geometry (an X2 coach and its driving trailer) are read in
-// the numbers the type allows; longer groups are counted after it (group_counts_hold).
-constexpr int kMaxCountedGroup = 12;
+// Groups of at most kMaxCountedGroup vehicles (train_catalogue.hpp) are counted by the dynamic
+// programme itself (a slot per count), so that vehicles of equal geometry (an X2 coach and its
+// driving trailer) are read in the numbers the type allows; longer groups are counted after it
+// (group_counts_hold).
 
 // Both orientations of a unit, every alternative vehicle of every group, and for counted groups
 // every count of vehicles so far.
@@ -446,7 +446,7 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     RAILCM_RETURN_IF_ERROR(quasi_static_band(signal.samples, rate, v, band));
     const std::vector<double> t = axle_peaks(band, rate, v);
     most_axles = std::max(most_axles, t.size());
-    if (t.size() < static_cast<size_t>(kMinRecognisedAxles)) continue;
+    if (t.size() < static_cast<size_t>(kMinRecognisedAxles) || t.size() > static_cast<size_t>(kMaxReadAxles)) continue;
     const double half = std::sqrt(kLadderStep) * kLadderOverlap;
     std::vector<TypeResult> found = read_as_each_type(catalogue, slots, t, duration, v / half, v * half, scale);
     for (TypeResult& r : found) {
@@ -463,7 +463,8 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     out.note = most_axles < static_cast<size_t>(kMinRecognisedAxles)
                    ? "not recognised: " + std::to_string(most_axles) + " axles found, at least " +
                          std::to_string(kMinRecognisedAxles) + " needed"
-                   : "not recognised: the pattern of the axles matches no train type of the catalogue";
+                   : "not recognised: the pattern of the axles matches no train type of the catalogue (or more than " +
+                         std::to_string(kMaxReadAxles) + " pulses, more than a train has axles)";
     return Status::Ok();
   }
   // Found again in the quasi-static band at the type's own speed.
@@ -472,7 +473,7 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     const double v = results.front().verdict.mean_speed;
     if (quasi_static_band(signal.samples, rate, v, refined_band).ok()) {
       const std::vector<double> t = axle_peaks(refined_band, rate, v);
-      if (t.size() >= static_cast<size_t>(kMinRecognisedAxles)) {
+      if (t.size() >= static_cast<size_t>(kMinRecognisedAxles) && t.size() <= static_cast<size_t>(kMaxReadAxles)) {
         std::vector<TypeResult> again = read_as_each_type(catalogue, slots, t, duration, v / 1.1, v * 1.1, scale);
         for (TypeResult& r : again) {
           if (r.type == results.front().type && r.verdict.rms <= results.front().verdict.rms * 1.5) {

@@ -55,6 +55,8 @@ inline constexpr double kWheelbaseToleranceShare = 0.1;
 inline constexpr double kAmbiguityChi2 = 9.0;
 inline constexpr double kCentreDistanceSigma = 0.03;  // m
 inline constexpr int kMinRecognisedAxles = 6;
+// More pulses than any train has axles (a 2 km freight train has about 600) are not read.
+inline constexpr int kMaxReadAxles = 2000;
 // Quiet travel before the first (after the last) axle that shows the train's end, m: more than
 // any gap between neighbouring axles of a catalogue vehicle.
 inline constexpr double kMinEndClearance = 16.0;

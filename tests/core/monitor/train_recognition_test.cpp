@@ -46,6 +46,17 @@ TEST(TrainCatalogue, RefusesBadRowsNamingThem) {
   EXPECT_FALSE(c.add_train({"T", "freight", 1, 1, {{{"W"}, 1, 5}}, "W", "", 25}).ok());  // bogie missing
   EXPECT_FALSE(c.add_train({"T", "freight", 1, 1, {{{"W"}, 1, 5}}, "", "", 0}).ok());    // max_speed
   EXPECT_TRUE(c.add_train({"T", "freight", 1, 1, {{{"W"}, 1, 5}}, "W", "front", 25}).ok());
+  // 50 alternatives of 64 axles, counted up to 12: 2 x 50 x 64 x 12 slots to read, too many.
+  std::vector<std::string> many;
+  for (int k = 0; k < 50; ++k) {
+    VehicleType v{"V" + std::to_string(k), 100, {}, 1e5};
+    for (int a = 0; a < 64; ++a) v.axles.push_back(1.0 + 1.5 * a);
+    ASSERT_TRUE(c.add_vehicle(v).ok());
+    many.push_back(v.id);
+  }
+  s = c.add_train({"Big", "freight", 1, 1, {{many, 1, 12}}, "", "", 25});
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("axle slots to read"), std::string::npos) << s.message();
 }
 
 TrainRecognition recognise(const TrainCatalogue& catalogue, const synth::PassageSpec& spec, synth::Passage& p) {
