@@ -11,6 +11,7 @@
 
 #include "core/recording_limits.hpp"
 #include "core/version.hpp"
+#include "ext/alert_events.hpp"
 #include "ext/passage_sql.hpp"
 #include "ext/sql_exec.hpp"
 
@@ -425,6 +426,14 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
           }
           insert.step();
           ++counts.opened;
+          // Its history starts in this transaction (migration 15), and another alert of the
+          // crossing below its severity is escalated.
+          AlertEvent opened;
+          opened.alert_id = sqlite3_last_insert_rowid(db);
+          opened.kind = "opened";
+          opened.t = t;
+          record_alert_event(call, db, opened);
+          record_escalations(call, db, opened.alert_id, crossing, rule.severity, t);
         } else if (is_open) {
           update.reset();
           sqlite3_bind_int64(update.get(), 1, alert_id);
@@ -437,6 +446,13 @@ AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
             sqlite3_bind_null(update.get(), 3);
           }
           update.step();
+          if (closes) {
+            AlertEvent closed;
+            closed.alert_id = alert_id;
+            closed.kind = "closed";
+            closed.t = t;
+            record_alert_event(call, db, closed);
+          }
         }
       }
     }

@@ -2,7 +2,8 @@
 // data time: for every UTC day since the last evaluation, as of its end, and for the current
 // partial day as of its latest passage; but no day at or after a passage that has no current
 // metrics yet (one ingested during the refresh), which the next refresh evaluates. Called by
-// cm_refresh() inside its own transaction.
+// cm_refresh() inside its own transaction, in which it also writes each episode's events
+// (opened, escalated, closed: alert_events, and by its trigger notification_outbox).
 #pragma once
 
 #include "ext/sql_function.hpp"

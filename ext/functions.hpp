@@ -16,6 +16,7 @@ const std::vector<AggregateFunction>& stats_aggregate_functions();
 const std::vector<ScalarFunction>& migrate_functions();
 const std::vector<ScalarFunction>& refresh_functions();
 const std::vector<ScalarFunction>& retention_functions();
+const std::vector<ScalarFunction>& alert_functions();
 const std::vector<ScalarFunction>& mbs_scalar_functions();
 const std::vector<TableFunction>& mbs_table_functions();
 const std::vector<TableFunction>& mbs_db_table_functions();  // they read the database

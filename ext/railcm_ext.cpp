@@ -70,7 +70,7 @@ Refusal register_aggregates(sqlite3* db, const std::vector<AggregateFunction>& t
 Refusal register_all(sqlite3* db) {
   for (const auto* table : {&core_functions(), &ts_scalar_functions(), &cm_scalar_functions(), &migrate_functions(),
                             &refresh_functions(), &retention_functions(), &mbs_scalar_functions(),
-                            &geo_scalar_functions()}) {
+                            &geo_scalar_functions(), &alert_functions()}) {
     if (const Refusal r = register_scalars(db, *table); r.code != SQLITE_OK) return r;
   }
   for (const auto* table : {&reference_functions(), &request_functions(), &calibrate_functions()}) {

@@ -264,7 +264,7 @@ CREATE VIEW v_alerts_open AS
 SELECT a.alert_id, a.crossing_id, r.name AS rule, r.kind, r.metric, a.severity,
        a.opened_at AS time, a.value, a.threshold, a.last_value, a.passages,
        a.window_start, a.window_end, a.acknowledged_at, a.acknowledged_by,
-       a.sensor_id, a.train_type
+       a.sensor_id, a.train_type, a.unit
 FROM alerts AS a LEFT JOIN alert_rules AS r USING (rule_id)
 WHERE a.closed_at IS NULL
 ORDER BY a.opened_at DESC;
@@ -379,3 +379,72 @@ FROM fits AS f
 LEFT JOIN errors AS e ON e.scope = f.scope AND e.crossing_id IS f.crossing_id AND e.parameter_set = f.parameter_set
                      AND e.indicator = f.indicator
 ORDER BY f.scope, f.crossing_id, f.parameter_set, f.indicator;
+
+-- Every alert's events (migration 15), oldest first per alert: what happened (opened, escalated,
+-- acknowledged, commented, closed), when (time: data time for opened/escalated/closed, the
+-- wall clock for acknowledged/commented; recorded_at: when written), by whom and with what
+-- comment, the value, threshold and unit known then, and how many of its notifications are
+-- queued and delivered.
+DROP VIEW IF EXISTS v_alert_history;
+CREATE VIEW v_alert_history AS
+SELECT e.t AS time, e.event_id, e.alert_id, e.kind, e.severity, e.who, e.comment,
+       e.crossing_id, e.sensor_id, e.train_type, e.rule_id, e.rule_name AS rule,
+       e.value, e.threshold, e.unit, e.escalated_by, e.alert_open, e.recorded_at,
+       (SELECT count(*) FROM notification_outbox AS o WHERE o.event_id = e.event_id) AS notifications,
+       (SELECT count(*) FROM notification_outbox AS o WHERE o.event_id = e.event_id AND o.delivered_at IS NOT NULL)
+         AS delivered
+FROM alert_events AS e
+ORDER BY e.alert_id, e.event_id;
+
+-- Who acknowledged which alert, and when: one row per acknowledgement (an alert acknowledged
+-- twice has two), with whether the alert was still open then and its episode's times.
+DROP VIEW IF EXISTS v_alert_acknowledgements;
+CREATE VIEW v_alert_acknowledgements AS
+SELECT e.t AS time, e.alert_id, e.who, e.comment, e.alert_open AS was_open,
+       e.crossing_id, e.sensor_id, e.train_type, e.rule_name AS rule, a.severity,
+       a.opened_at, a.closed_at, e.event_id
+FROM alert_events AS e
+LEFT JOIN alerts AS a ON a.alert_id = e.alert_id
+WHERE e.kind = 'acknowledged'
+ORDER BY e.t DESC, e.event_id DESC;
+
+-- Delivery state of every notification (one per event and channel): 'delivered'; 'waiting'
+-- behind an earlier undelivered event of the same alert on the same channel (events of an alert
+-- go out in order); 'retrying' after a failed attempt (next_attempt_at, last_error); 'queued'
+-- not yet tried; 'channel disabled'. Times Unix s; time is when it was queued.
+DROP VIEW IF EXISTS v_notification_deliveries;
+CREATE VIEW v_notification_deliveries AS
+SELECT o.queued_at AS time, o.outbox_id, o.event_id, o.alert_id, e.kind, e.severity, e.crossing_id,
+       c.name AS channel, c.kind AS channel_kind, o.idempotency_key,
+       CASE WHEN o.delivered_at IS NOT NULL THEN 'delivered'
+            WHEN NOT c.enabled THEN 'channel disabled'
+            WHEN EXISTS (SELECT 1 FROM notification_outbox AS b
+                         WHERE b.channel_id = o.channel_id AND b.alert_id = o.alert_id AND b.delivered_at IS NULL
+                           AND b.event_id < o.event_id) THEN 'waiting'
+            WHEN o.attempts > 0 THEN 'retrying'
+            ELSE 'queued' END AS state,
+       o.attempts, o.last_attempt_at, o.next_attempt_at, o.delivered_at, o.last_error
+FROM notification_outbox AS o
+LEFT JOIN alert_events AS e ON e.event_id = o.event_id
+LEFT JOIN notification_channels AS c ON c.channel_id = o.channel_id
+ORDER BY o.event_id, o.channel_id;
+
+-- Per channel: what it takes, where its secret comes from (the name only), and its outbox:
+-- delivered, undelivered, the oldest undelivered one's queue time, the last delivery and the
+-- last error.
+DROP VIEW IF EXISTS v_notification_channels;
+CREATE VIEW v_notification_channels AS
+SELECT c.channel_id, c.name, c.kind, c.enabled, c.min_severity,
+       CASE WHEN c.secret_env IS NOT NULL THEN 'env ' || c.secret_env
+            WHEN c.secret_file IS NOT NULL THEN 'file ' || c.secret_file END AS secret_from,
+       (SELECT count(*) FROM notification_outbox AS o WHERE o.channel_id = c.channel_id AND o.delivered_at IS NOT NULL)
+         AS delivered,
+       (SELECT count(*) FROM notification_outbox AS o WHERE o.channel_id = c.channel_id AND o.delivered_at IS NULL)
+         AS undelivered,
+       (SELECT min(o.queued_at) FROM notification_outbox AS o WHERE o.channel_id = c.channel_id AND o.delivered_at IS NULL)
+         AS oldest_undelivered_at,
+       (SELECT max(o.delivered_at) FROM notification_outbox AS o WHERE o.channel_id = c.channel_id) AS last_delivered_at,
+       (SELECT o.last_error FROM notification_outbox AS o WHERE o.channel_id = c.channel_id AND o.last_error IS NOT NULL
+        ORDER BY o.last_attempt_at DESC LIMIT 1) AS last_error
+FROM notification_channels AS c
+ORDER BY c.channel_id;

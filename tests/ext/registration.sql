@@ -37,6 +37,8 @@ INSERT INTO expected_function VALUES
   ('railcm_migrate', 's', 0, 'direct'),
   ('cm_refresh', 's', 0, 'direct'), ('cm_refresh', 's', 1, 'direct'),
   ('cm_retention', 's', 0, 'direct'), ('cm_retention', 's', 1, 'direct'),
+  ('cm_alert_ack', 's', 2, 'direct'), ('cm_alert_ack', 's', 3, 'direct'),
+  ('cm_alert_comment', 's', 3, 'direct'),
   ('mbs_summary', 's', 1, 'direct'),
   ('mbs_reference', 's', 1, 'direct'), ('mbs_reference', 's', 2, 'direct'),
   ('mbs_process_requests', 's', 0, 'direct'), ('mbs_process_requests', 's', 1, 'direct'),

@@ -2,7 +2,8 @@
 `designs` with the paper's two; a crossing names its design by foreign key (refused when the
 design is unknown, on any connection); adding a design is an INSERT, and the simulator takes a
 crossing's pads from its design row. Migrating a database made at the previous schema version
-keeps every column of every view and table it had, with the same rows."""
+keeps every column of every view and table it had, with the same rows (and migration 15 gives
+every alert the unit of its value)."""
 import csv
 import glob
 import json
@@ -92,6 +93,7 @@ class MigrationKeepsViewsTest(unittest.TestCase):
 
     def previous_database(self, db):
         conn = connect(db, autocommit=True)
+        conn.execute("PRAGMA legacy_alter_table = ON")  # as railcm_migrate() runs them
         for path in MIGRATIONS[:-1]:
             with open(path) as f:
                 conn.executescript(f.read())
@@ -118,8 +120,9 @@ class MigrationKeepsViewsTest(unittest.TestCase):
                      "j ->> 'c_a', j ->> 'f_highpass', j ->> 'note', ? FROM (SELECT p.passage_id, "
                      "cm_metrics(p.accel, p.fs, c.sensor_range_g) AS j FROM passages AS p JOIN crossings AS c "
                      "USING (crossing_id))", (T0,))
-        # That version's rollup: per crossing and UTC day, the comparable passages within ±5 %
-        # of the line speed (numpy's percentiles, as the refresh's).
+        # That version's rollup: per crossing, primary sensor, train type and UTC day, the
+        # comparable passages within ±5 % of the line speed (numpy's percentiles, as the
+        # refresh's); here every passage is counted as an X2.
         days = {}
         for crossing, t, saturated, speed, c_u, c_v, c_a, peak_u, line_speed in conn.execute(
                 "SELECT p.crossing_id, p.t_start, m.saturated, m.speed, m.c_u, m.c_v, m.c_a, m.peak_u, c.line_speed "
@@ -137,17 +140,19 @@ class MigrationKeepsViewsTest(unittest.TestCase):
                 for k in (1, 2, 3):
                     stats += [v[:, k].mean(), np.percentile(v[:, k], 50), np.percentile(v[:, k], 95)]
                 stats.append(v[:, 4].mean())
-            conn.execute("INSERT INTO crossing_daily VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                         [crossing, day, n, saturated, len(comparable)] + [None if x is None else float(x) for x in stats])
+            conn.execute("INSERT INTO crossing_daily VALUES (?, ?, ?, 'X2', ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                         [crossing, crossing + "/1", day, n, saturated, len(comparable)] +
+                         [None if x is None else float(x) for x in stats])
         conn.execute("INSERT INTO maintenance_log (crossing_id, t, kind) VALUES ('HO 21B', ?, 'welding')", (T0 + 86400,))
         conn.executescript(
             "INSERT INTO alert_rules (rule_id, name, kind, metric, threshold, window_days, min_passages) VALUES "
             "(1, 'C_v level', 'level', 'c_v', 0.001, 7, 1);"
             "INSERT INTO alert_rules (rule_id, name, kind, metric, threshold) VALUES (2, 'silent', 'silence', NULL, 86400);"
             "INSERT INTO alerts (rule_id, crossing_id, severity, opened_at, value, threshold, window_start, window_end, "
-            "passages, last_value) SELECT 1, crossing_id, 'warning', %f, 0.01, 0.001, %f, %f, 3, 0.01 FROM crossings;"
-            "INSERT INTO alerts (rule_id, crossing_id, opened_at, value, threshold, closed_at) "
-            "VALUES (2, 'HO 22A', %f, 90000, 86400, %f);"
+            "passages, last_value, sensor_id, train_type) SELECT 1, crossing_id, 'warning', %f, 0.01, 0.001, %f, %f, 3, "
+            "0.01, primary_sensor_id, 'X2' FROM crossings;"
+            "INSERT INTO alerts (rule_id, crossing_id, opened_at, value, threshold, closed_at, sensor_id) "
+            "VALUES (2, 'HO 22A', %f, 90000, 86400, %f, 'HO 22A/1');"
             "INSERT INTO alert_state VALUES (%f);" % (T0 + 86400, T0, T0 + 86400, T0, T0 + 86400, T0 + 86400))
         for k, (crossing, parameter_set) in enumerate([("HO 21B", "nominal"), ("HO 21B", "calibrated"),
                                                        ("HO 22A", "nominal")]):
@@ -188,6 +193,9 @@ class MigrationKeepsViewsTest(unittest.TestCase):
             self.assertEqual(after[name], before[name], "%s changed" % name)
         self.assertEqual(conn.execute("PRAGMA foreign_key_check").fetchall(), [])
         self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        # Migration 15: every alert says what its value and threshold are measured in.
+        self.assertEqual(conn.execute("SELECT rule_id, unit, count(*) FROM alerts GROUP BY rule_id, unit").fetchall(),
+                         [(1, "m/s", 6), (2, "s", 1)])
         conn.close()
         print("\n  migration %d -> %d: %d views, %d rows of them, %d tables, unchanged" % (
             previous, latest, len(views), sum(len(before[v]) for v in views), len(names) - len(views)))

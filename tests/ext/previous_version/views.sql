@@ -1,30 +1,57 @@
 -- Views for dashboards: core SQL only, so that Grafana's SQLite plugin and a plain sqlite3
 -- shell read them without railcm. railcm_migrate() drops and re-creates them after migrating.
 
--- Per crossing: passages, measurable X2 cabin-car passages, saturated share, indicators.
+-- Crossing-level views read the crossing's primary sensor (crossings.primary_sensor_id) and, for
+-- the indicators, the X2 cabin-car passages that the paper's figures use; each ends with the
+-- sensor_id and train_type it covers (train_type NULL: every train). The v_sensor_* views are the
+-- same per crossing, sensor and train type. A type's comparable passages are those within ±5 % of
+-- its reference speed at the crossing (v_reference_speeds).
+
+-- The speed each train type is compared near at each crossing: a crossing_reference_speeds row,
+-- else for 'X2' the line speed and for another type min(line speed, train_types.reference_speed);
+-- source says which (NULL with speed NULL: no comparable passages).
+DROP VIEW IF EXISTS v_reference_speeds;
+CREATE VIEW v_reference_speeds AS
+WITH types AS (SELECT 'X2' AS train_type UNION SELECT train_type_id FROM train_types
+               UNION SELECT train_type FROM crossing_reference_speeds)
+SELECT c.crossing_id, t.train_type,
+       coalesce(o.speed, CASE WHEN t.train_type = 'X2' THEN c.line_speed ELSE min(c.line_speed, tt.reference_speed) END) AS speed,
+       CASE WHEN o.speed IS NOT NULL THEN 'crossing'
+            WHEN c.line_speed IS NULL THEN NULL
+            WHEN t.train_type = 'X2' OR c.line_speed <= tt.reference_speed THEN 'line_speed'
+            WHEN tt.reference_speed IS NOT NULL THEN 'train_type' END AS source
+FROM crossings AS c
+CROSS JOIN types AS t
+LEFT JOIN crossing_reference_speeds AS o ON o.crossing_id = c.crossing_id AND o.train_type = t.train_type
+LEFT JOIN train_types AS tt ON tt.train_type_id = t.train_type;
+
+-- Per crossing: passages, measurable X2 cabin-car passages, saturated share, mean speed (over
+-- every passage of the primary sensor), X2 indicators.
 DROP VIEW IF EXISTS v_crossing_summary;
 CREATE VIEW v_crossing_summary AS
 SELECT c.crossing_id,
        c.design,
        count(p.passage_id)                                          AS passages,
-       sum(m.c_v IS NOT NULL)                                       AS x2_measured,
+       sum(m.train_type = 'X2' AND m.c_v IS NOT NULL)               AS x2_measured,
        round(avg(coalesce(m.saturated, 0)), 3)                      AS saturated_share,
        round(avg(m.speed) * 3.6, 1)                                 AS mean_speed_kmh,
-       round(avg(m.peak_u) * 1e3, 3)                                AS peak_u_mm,
-       round(avg(m.c_u) * 1e6, 2)                                   AS c_u_um,
-       round(avg(m.c_v) * 1e3, 3)                                   AS c_v_mm_s,
-       round(avg(m.c_a), 2)                                         AS c_a_m_s2
+       round(avg(CASE WHEN m.train_type = 'X2' THEN m.peak_u END) * 1e3, 3) AS peak_u_mm,
+       round(avg(CASE WHEN m.train_type = 'X2' THEN m.c_u END) * 1e6, 2)    AS c_u_um,
+       round(avg(CASE WHEN m.train_type = 'X2' THEN m.c_v END) * 1e3, 3)    AS c_v_mm_s,
+       round(avg(CASE WHEN m.train_type = 'X2' THEN m.c_a END), 2)          AS c_a_m_s2,
+       c.primary_sensor_id                                          AS sensor_id,
+       'X2'                                                         AS train_type
 FROM crossings AS c
-LEFT JOIN passages AS p ON p.crossing_id = c.crossing_id
+LEFT JOIN passages AS p ON p.crossing_id = c.crossing_id AND p.sensor_id = c.primary_sensor_id
 LEFT JOIN passage_metrics AS m ON m.passage_id = p.passage_id
 GROUP BY c.crossing_id
-ORDER BY avg(m.c_v) DESC;
+ORDER BY avg(CASE WHEN m.train_type = 'X2' THEN m.c_v END) DESC;
 
--- Daily indicator statistics per crossing (from the rollups the refresh keeps), with the
--- interventions of the day. Time columns are Unix seconds (Grafana reads them as time).
-DROP VIEW IF EXISTS v_crossing_daily;
-CREATE VIEW v_crossing_daily AS
-SELECT d.crossing_id,
+-- Daily rollups per crossing, sensor and train type, with the interventions of the day and the
+-- type's reference speed. Time columns are Unix seconds (Grafana reads them as time).
+DROP VIEW IF EXISTS v_sensor_daily;
+CREATE VIEW v_sensor_daily AS
+SELECT d.crossing_id, d.sensor_id, d.train_type,
        d.day AS time,
        d.passages,
        d.comparable,
@@ -34,34 +61,111 @@ SELECT d.crossing_id,
        d.c_v_mean, d.c_v_median, d.c_v_p95,
        d.c_a_mean, d.c_a_median, d.c_a_p95,
        d.peak_u_mean,
+       (SELECT r.speed FROM v_reference_speeds AS r
+        WHERE r.crossing_id = d.crossing_id AND r.train_type = d.train_type) AS reference_speed,
        (SELECT group_concat(kind, ',') FROM maintenance_log AS ml
         WHERE ml.crossing_id = d.crossing_id AND ml.t >= d.day AND ml.t < d.day + 86400) AS interventions
 FROM crossing_daily AS d;
 
--- Latest state per crossing: its last day with passages, the last 7 days of rollups, and the
--- open alerts. Each crossing's last day is one seek in crossing_daily's primary key and its 7 days
--- one range, so that the view costs no scan of the years of rollups (docs/benchmarks.md).
-DROP VIEW IF EXISTS v_crossing_latest;
-CREATE VIEW v_crossing_latest AS
-WITH last AS (SELECT c.crossing_id,
-                     (SELECT max(d.day) FROM crossing_daily AS d WHERE d.crossing_id = c.crossing_id) AS day
-              FROM crossings AS c),
+-- Daily statistics per crossing: the primary sensor's passages and saturated share (every train)
+-- and its X2 indicators, with the interventions of the day.
+DROP VIEW IF EXISTS v_crossing_daily;
+CREATE VIEW v_crossing_daily AS
+SELECT d.crossing_id,
+       d.day AS time,
+       d.passages,
+       coalesce(x.comparable, 0) AS comparable,
+       round(CAST(d.saturated AS REAL) / d.passages, 4) AS saturated_share,
+       x.speed_mean,
+       x.c_u_mean, x.c_u_median, x.c_u_p95,
+       x.c_v_mean, x.c_v_median, x.c_v_p95,
+       x.c_a_mean, x.c_a_median, x.c_a_p95,
+       x.peak_u_mean,
+       (SELECT group_concat(kind, ',') FROM maintenance_log AS ml
+        WHERE ml.crossing_id = d.crossing_id AND ml.t >= d.day AND ml.t < d.day + 86400) AS interventions,
+       d.sensor_id,
+       'X2' AS train_type
+FROM (SELECT a.crossing_id, a.sensor_id, a.day, sum(a.passages) AS passages, sum(a.saturated) AS saturated
+      FROM crossings AS c JOIN crossing_daily AS a ON a.crossing_id = c.crossing_id AND a.sensor_id = c.primary_sensor_id
+      GROUP BY a.crossing_id, a.sensor_id, a.day) AS d
+LEFT JOIN crossing_daily AS x
+       ON x.crossing_id = d.crossing_id AND x.sensor_id = d.sensor_id AND x.day = d.day AND x.train_type = 'X2';
+
+-- Latest state per crossing, sensor and train type: the sensor's last day with passages, the
+-- last 7 days of the type's rollups, and the open alerts of the sensor and type. Each sensor's
+-- last day is one seek in crossing_daily's primary key and its 7 days one range.
+DROP VIEW IF EXISTS v_sensor_latest;
+CREATE VIEW v_sensor_latest AS
+WITH last AS (SELECT s.crossing_id, s.sensor_id,
+                     (SELECT max(d.day) FROM crossing_daily AS d
+                      WHERE d.crossing_id = s.crossing_id AND d.sensor_id = s.sensor_id) AS day
+              FROM sensors AS s),
      recent AS (
-       SELECT d.crossing_id, sum(d.passages) AS passages, sum(d.saturated) AS saturated,
-              sum(d.comparable) AS comparable,
+       SELECT d.crossing_id, d.sensor_id, d.train_type, last.day AS last_day, sum(d.passages) AS passages,
+              sum(d.saturated) AS saturated, sum(d.comparable) AS comparable,
               sum(d.c_v_median * d.comparable) / nullif(sum(CASE WHEN d.c_v_median IS NOT NULL THEN d.comparable END), 0) AS c_v,
               sum(d.c_a_median * d.comparable) / nullif(sum(CASE WHEN d.c_a_median IS NOT NULL THEN d.comparable END), 0) AS c_a,
               sum(d.c_u_median * d.comparable) / nullif(sum(CASE WHEN d.c_u_median IS NOT NULL THEN d.comparable END), 0) AS c_u
-       FROM last JOIN crossing_daily AS d ON d.crossing_id = last.crossing_id AND d.day > last.day - 7 * 86400
+       FROM last JOIN crossing_daily AS d
+         ON d.crossing_id = last.crossing_id AND d.sensor_id = last.sensor_id AND d.day > last.day - 7 * 86400
+       GROUP BY d.crossing_id, d.sensor_id, d.train_type)
+SELECT r.crossing_id, r.sensor_id, r.train_type, c.design,
+       (SELECT v.speed FROM v_reference_speeds AS v
+        WHERE v.crossing_id = r.crossing_id AND v.train_type = r.train_type) AS reference_speed,
+       r.last_day,
+       r.passages AS passages_7d,
+       r.comparable AS comparable_7d,
+       round(CAST(r.saturated AS REAL) / nullif(r.passages, 0), 4) AS saturated_share_7d,
+       r.c_u AS c_u_7d, r.c_v AS c_v_7d, r.c_a AS c_a_7d,
+       (SELECT count(*) FROM alerts AS a WHERE a.sensor_id = r.sensor_id AND a.train_type = r.train_type
+                                          AND a.closed_at IS NULL) AS open_alerts
+FROM recent AS r JOIN crossings AS c USING (crossing_id);
+
+-- Per train type, its sensors worst first, as v_crossing_ranking.
+DROP VIEW IF EXISTS v_sensor_ranking;
+CREATE VIEW v_sensor_ranking AS
+SELECT train_type,
+       row_number() OVER (PARTITION BY train_type ORDER BY coalesce(saturated_share_7d, 0) > 0.5 DESC,
+                                                            coalesce(c_v_7d, -1) DESC) AS rank,
+       crossing_id, sensor_id, design, c_v_7d, c_a_7d, c_u_7d, saturated_share_7d, comparable_7d, open_alerts
+FROM v_sensor_latest;
+
+-- Latest state per crossing: its primary sensor's last day with passages, the last 7 days of
+-- rollups (passages and saturated share of every train, the X2 indicators), and the open alerts
+-- of that sensor for X2 or every train. Each crossing's last day is one seek in crossing_daily's
+-- primary key and its 7 days one range, so that the view costs no scan of the years of rollups
+-- (docs/benchmarks.md).
+DROP VIEW IF EXISTS v_crossing_latest;
+CREATE VIEW v_crossing_latest AS
+WITH last AS (SELECT c.crossing_id, c.primary_sensor_id AS sensor_id,
+                     (SELECT max(d.day) FROM crossing_daily AS d
+                      WHERE d.crossing_id = c.crossing_id AND d.sensor_id = c.primary_sensor_id) AS day
+              FROM crossings AS c),
+     recent AS (
+       SELECT d.crossing_id, sum(d.passages) AS passages, sum(d.saturated) AS saturated,
+              coalesce(sum(CASE WHEN d.train_type = 'X2' THEN d.comparable END), 0) AS comparable,
+              sum(CASE WHEN d.train_type = 'X2' THEN d.c_v_median * d.comparable END) /
+                nullif(sum(CASE WHEN d.train_type = 'X2' AND d.c_v_median IS NOT NULL THEN d.comparable END), 0) AS c_v,
+              sum(CASE WHEN d.train_type = 'X2' THEN d.c_a_median * d.comparable END) /
+                nullif(sum(CASE WHEN d.train_type = 'X2' AND d.c_a_median IS NOT NULL THEN d.comparable END), 0) AS c_a,
+              sum(CASE WHEN d.train_type = 'X2' THEN d.c_u_median * d.comparable END) /
+                nullif(sum(CASE WHEN d.train_type = 'X2' AND d.c_u_median IS NOT NULL THEN d.comparable END), 0) AS c_u
+       FROM last JOIN crossing_daily AS d
+         ON d.crossing_id = last.crossing_id AND d.sensor_id = last.sensor_id AND d.day > last.day - 7 * 86400
        GROUP BY d.crossing_id)
 SELECT c.crossing_id, c.design, c.line_speed,
        last.day AS last_day,
-       (SELECT max(t_start) FROM passages AS p WHERE p.crossing_id = c.crossing_id) AS last_passage,
+       (SELECT max(t_start) FROM passages AS p WHERE p.sensor_id = c.primary_sensor_id) AS last_passage,
        recent.passages AS passages_7d,
        recent.comparable AS comparable_7d,
        round(CAST(recent.saturated AS REAL) / nullif(recent.passages, 0), 4) AS saturated_share_7d,
        recent.c_u AS c_u_7d, recent.c_v AS c_v_7d, recent.c_a AS c_a_7d,
-       (SELECT count(*) FROM alerts AS a WHERE a.crossing_id = c.crossing_id AND a.closed_at IS NULL) AS open_alerts
+       -- An alert naming no sensor or type (written by hand) is the crossing's.
+       (SELECT count(*) FROM alerts AS a WHERE a.crossing_id = c.crossing_id
+                                          AND coalesce(a.sensor_id, c.primary_sensor_id) = c.primary_sensor_id
+                                          AND coalesce(a.train_type, 'X2') = 'X2' AND a.closed_at IS NULL) AS open_alerts,
+       c.primary_sensor_id AS sensor_id,
+       'X2' AS train_type
 FROM crossings AS c
 LEFT JOIN last USING (crossing_id)
 LEFT JOIN recent USING (crossing_id);
@@ -74,52 +178,93 @@ DROP VIEW IF EXISTS v_crossing_ranking;
 CREATE VIEW v_crossing_ranking AS
 SELECT row_number() OVER (ORDER BY coalesce(saturated_share_7d, 0) > 0.5 DESC,
                                    coalesce(c_v_7d, -1) DESC) AS rank,
-       crossing_id, design, c_v_7d, c_a_7d, c_u_7d, saturated_share_7d, comparable_7d, open_alerts
+       crossing_id, design, c_v_7d, c_a_7d, c_u_7d, saturated_share_7d, comparable_7d, open_alerts,
+       sensor_id, train_type
 FROM v_crossing_latest;
 
--- The 20 measurable X2 cabin-car passages of each crossing closest to its line speed, within
--- ±5 % (the paper's section 6 selection). Each crossing's 20 come from an ORDER BY ... LIMIT 20
--- over its own passages (a bounded sort), and only those 20 are ranked: a window over all of a
--- year's passages cost 100 ms a crossing (docs/benchmarks.md). CROSS JOIN keeps the crossing
--- outermost, so that the passages are fetched by passage_id from the list.
+-- The 20 measurable passages of each crossing, sensor and train type closest to the type's
+-- reference speed, within ±5 % (the paper's section 6 selection, for every type). Each one's 20
+-- come from an ORDER BY ... LIMIT 20 over its own passages (a bounded sort), and only those 20
+-- are ranked: a window over all of a year's passages cost 100 ms a crossing (docs/benchmarks.md).
+-- CROSS JOIN keeps the sensor and type outermost, so that the passages are fetched by passage_id
+-- from the list.
+DROP VIEW IF EXISTS v_sensor_closest_passages;
+CREATE VIEW v_sensor_closest_passages AS
+SELECT * FROM (
+  SELECT s.crossing_id, s.sensor_id, r.train_type, p.passage_id, p.t_start AS time, m.speed,
+         r.speed AS reference_speed, m.c_u, m.c_v, m.c_a, m.peak_u, m.peak_v, m.peak_a,
+         row_number() OVER (PARTITION BY s.sensor_id, r.train_type ORDER BY abs(m.speed - r.speed), p.passage_id) AS closeness
+  FROM sensors AS s
+  CROSS JOIN v_reference_speeds AS r ON r.crossing_id = s.crossing_id AND r.speed > 0
+  CROSS JOIN passages AS p ON p.passage_id IN (
+    -- The reference speed again, from tables of this subquery: its ORDER BY cannot name r. They
+    -- are joined on the outer row's keys, so that the sensor's index alone finds the passages.
+    SELECT p2.passage_id
+    FROM passages AS p2
+    JOIN passage_metrics AS m2 USING (passage_id)
+    JOIN crossings AS c2 ON c2.crossing_id = s.crossing_id
+    LEFT JOIN crossing_reference_speeds AS o2 ON o2.crossing_id = s.crossing_id AND o2.train_type = r.train_type
+    LEFT JOIN train_types AS t2 ON t2.train_type_id = r.train_type
+    WHERE p2.sensor_id = s.sensor_id
+      AND m2.saturated = 0 AND m2.train_type = r.train_type AND m2.c_v IS NOT NULL
+      AND abs(m2.speed / r.speed - 1) <= 0.05
+    ORDER BY abs(m2.speed - coalesce(o2.speed, CASE WHEN m2.train_type = 'X2' THEN c2.line_speed
+                                                    ELSE min(c2.line_speed, t2.reference_speed) END)), p2.passage_id
+    LIMIT 20)
+  CROSS JOIN passage_metrics AS m ON m.passage_id = p.passage_id)
+WHERE closeness <= 20;
+
+-- The 20 measurable X2 cabin-car passages of each crossing's primary sensor closest to its X2
+-- reference speed (the line speed), within ±5 % (the paper's section 6 selection), as above.
 DROP VIEW IF EXISTS v_closest_passages;
 CREATE VIEW v_closest_passages AS
 SELECT * FROM (
   SELECT c.crossing_id, p.passage_id, p.t_start AS time, m.speed, c.line_speed,
          m.c_u, m.c_v, m.c_a, m.peak_u, m.peak_v, m.peak_a,
-         row_number() OVER (PARTITION BY c.crossing_id ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS closeness
+         row_number() OVER (PARTITION BY c.crossing_id ORDER BY abs(m.speed - coalesce(o.speed, c.line_speed)),
+                                                                p.passage_id) AS closeness,
+         c.primary_sensor_id AS sensor_id, 'X2' AS train_type, coalesce(o.speed, c.line_speed) AS reference_speed
   FROM crossings AS c
+  LEFT JOIN crossing_reference_speeds AS o ON o.crossing_id = c.crossing_id AND o.train_type = 'X2'
   CROSS JOIN passages AS p ON p.passage_id IN (
     SELECT p2.passage_id
     FROM passages AS p2
     JOIN passage_metrics AS m2 USING (passage_id)
-    JOIN crossings AS c2 ON c2.crossing_id = p2.crossing_id
-    WHERE p2.crossing_id = c.crossing_id
+    JOIN crossings AS c2 ON c2.crossing_id = c.crossing_id
+    LEFT JOIN crossing_reference_speeds AS o2 ON o2.crossing_id = c.crossing_id AND o2.train_type = 'X2'
+    WHERE p2.sensor_id = c.primary_sensor_id
       AND m2.saturated = 0 AND m2.train_type = 'X2' AND m2.c_v IS NOT NULL
-      AND abs(m2.speed / c2.line_speed - 1) <= 0.05
-    ORDER BY abs(m2.speed - c2.line_speed), p2.passage_id
+      AND abs(m2.speed / coalesce(o2.speed, c2.line_speed) - 1) <= 0.05
+    ORDER BY abs(m2.speed - coalesce(o2.speed, c2.line_speed)), p2.passage_id
     LIMIT 20)
   CROSS JOIN passage_metrics AS m ON m.passage_id = p.passage_id)
 WHERE closeness <= 20;
 
--- Share of saturated passages per crossing, over all time and over its last 30 days.
+-- Share of saturated passages per crossing's primary sensor (every train), over all time and
+-- over its last 30 days.
 DROP VIEW IF EXISTS v_saturation_share;
 CREATE VIEW v_saturation_share AS
-WITH last AS (SELECT crossing_id, max(day) AS day FROM crossing_daily GROUP BY crossing_id)
+WITH days AS (SELECT d.* FROM crossings AS c
+              JOIN crossing_daily AS d ON d.crossing_id = c.crossing_id AND d.sensor_id = c.primary_sensor_id),
+     last AS (SELECT crossing_id, max(day) AS day FROM days GROUP BY crossing_id)
 SELECT d.crossing_id,
        round(CAST(sum(d.saturated) AS REAL) / sum(d.passages), 4) AS saturated_share,
        round(CAST(sum(CASE WHEN d.day > last.day - 30 * 86400 THEN d.saturated END) AS REAL) /
              sum(CASE WHEN d.day > last.day - 30 * 86400 THEN d.passages END), 4) AS saturated_share_30d,
-       sum(d.passages) AS passages
-FROM crossing_daily AS d JOIN last USING (crossing_id)
+       sum(d.passages) AS passages,
+       d.sensor_id,
+       NULL AS train_type
+FROM days AS d JOIN last USING (crossing_id)
 GROUP BY d.crossing_id;
 
--- Open alerts, newest first, with their rule.
+-- Open alerts of every sensor, newest first, with their rule, sensor and train type (NULL:
+-- every train).
 DROP VIEW IF EXISTS v_alerts_open;
 CREATE VIEW v_alerts_open AS
 SELECT a.alert_id, a.crossing_id, r.name AS rule, r.kind, r.metric, a.severity,
        a.opened_at AS time, a.value, a.threshold, a.last_value, a.passages,
-       a.window_start, a.window_end, a.acknowledged_at, a.acknowledged_by
+       a.window_start, a.window_end, a.acknowledged_at, a.acknowledged_by,
+       a.sensor_id, a.train_type
 FROM alerts AS a LEFT JOIN alert_rules AS r USING (rule_id)
 WHERE a.closed_at IS NULL
 ORDER BY a.opened_at DESC;
@@ -127,8 +272,8 @@ ORDER BY a.opened_at DESC;
 -- Reference simulations against measurements (issue 6; the paper's Figures 21 and 22 as a table):
 -- one row per crossing and parameter set ('nominal', 'calibrated') of mbs_runs, the simulated
 -- mean, min and max of the peaks of u, v, a and of C_{1-0.2 m,γ} over the wheel profiles, beside
--- the same over the 20 measured passages nearest the dominant speed (X2 cabin-car bogie measured,
--- not saturated). SI units: m, m/s, m/s².
+-- the same over the primary sensor's 20 measured passages nearest the dominant speed (X2
+-- cabin-car bogie measured, not saturated). SI units: m, m/s, m/s².
 DROP VIEW IF EXISTS v_reference_comparison;
 CREATE VIEW v_reference_comparison AS
 WITH ranked AS (
@@ -136,8 +281,8 @@ WITH ranked AS (
          row_number() OVER (PARTITION BY p.crossing_id ORDER BY abs(m.speed - c.line_speed), p.passage_id) AS nearness
   FROM passages AS p
   JOIN passage_metrics AS m USING (passage_id)
-  JOIN crossings AS c USING (crossing_id)
-  WHERE m.saturated = 0 AND m.c_v IS NOT NULL AND m.peak_u IS NOT NULL AND m.speed IS NOT NULL
+  JOIN crossings AS c ON c.crossing_id = p.crossing_id AND c.primary_sensor_id = p.sensor_id
+  WHERE m.saturated = 0 AND m.train_type = 'X2' AND m.c_v IS NOT NULL AND m.peak_u IS NOT NULL AND m.speed IS NOT NULL
 ),
 measured AS (
   SELECT crossing_id, count(*) AS passages, avg(speed) AS speed,
@@ -166,7 +311,9 @@ SELECT s.crossing_id, s.parameter_set, s.runs, coalesce(m.passages, 0) AS measur
        m.peak_a_mean AS measured_peak_a_mean, s.peak_a_mean AS simulated_peak_a_mean, m.peak_a_min AS measured_peak_a_min, s.peak_a_min AS simulated_peak_a_min, m.peak_a_max AS measured_peak_a_max, s.peak_a_max AS simulated_peak_a_max,
        m.c_u_mean AS measured_c_u_mean, s.c_u_mean AS simulated_c_u_mean, m.c_u_min AS measured_c_u_min, s.c_u_min AS simulated_c_u_min, m.c_u_max AS measured_c_u_max, s.c_u_max AS simulated_c_u_max,
        m.c_v_mean AS measured_c_v_mean, s.c_v_mean AS simulated_c_v_mean, m.c_v_min AS measured_c_v_min, s.c_v_min AS simulated_c_v_min, m.c_v_max AS measured_c_v_max, s.c_v_max AS simulated_c_v_max,
-       m.c_a_mean AS measured_c_a_mean, s.c_a_mean AS simulated_c_a_mean, m.c_a_min AS measured_c_a_min, s.c_a_min AS simulated_c_a_min, m.c_a_max AS measured_c_a_max, s.c_a_max AS simulated_c_a_max
+       m.c_a_mean AS measured_c_a_mean, s.c_a_mean AS simulated_c_a_mean, m.c_a_min AS measured_c_a_min, s.c_a_min AS simulated_c_a_min, m.c_a_max AS measured_c_a_max, s.c_a_max AS simulated_c_a_max,
+       (SELECT primary_sensor_id FROM crossings AS c WHERE c.crossing_id = s.crossing_id) AS sensor_id,
+       'X2' AS train_type
 FROM simulated AS s
 LEFT JOIN measured AS m USING (crossing_id)
 ORDER BY s.crossing_id, s.parameter_set;
