@@ -617,6 +617,8 @@ class NoSchema(SqlTestCase):
         ("mbs_process_requests", "SELECT mbs_process_requests()"),
         ("cm_refresh", "SELECT cm_refresh()"),
         ("cm_retention", "SELECT cm_retention('{\"keep_days\": 1}')"),
+        ("cm_alert_ack", "SELECT cm_alert_ack(1, 'anna', 'seen')"),
+        ("cm_alert_comment", "SELECT cm_alert_comment(1, 'anna', 'seen')"),
     ]
 
     def test_each_names_the_table_and_the_remedy(self):
@@ -658,6 +660,8 @@ class InsideAWritingStatement(unittest.TestCase):
             ("geo_store_nominal_crossing", "geo_store_nominal_crossing('N')"),
             ("cm_refresh", "cm_refresh()"),
             ("cm_retention", "cm_retention('{\"keep_days\": 0}')"),
+            ("cm_alert_ack", "cm_alert_ack(1, 'anna', 'seen')"),
+            ("cm_alert_comment", "cm_alert_comment(1, 'anna', 'seen')"),
             ("railcm_migrate", "railcm_migrate()"),
             ("mbs_reference", "mbs_reference('X')"),
             ("mbs_calibrate", "mbs_calibrate('X')"),

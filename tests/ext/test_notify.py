@@ -574,6 +574,34 @@ class NotifyTest(unittest.TestCase):
         self.assertEqual(len(mail.logins), logins + 1)
         self.assert_no_secret_anywhere(db)
 
+    def test_a_planted_trigger_does_not_run_with_the_senders_powers(self):
+        """trusted_schema off: a trigger on the outbox that calls load_extension() or
+        fts3_tokenizer() fails the sender's write, which it reports (nothing sent); a trigger of
+        constants is the control that runs."""
+        hook_port, smtp_port = free_port(), free_port()
+        hook, mail = self.start_servers(hook_port, smtp_port)
+        for label, expr in (("control", "'control'"), ("load_extension", "load_extension('%s')" % EXT[:-3]),
+                            ("fts3_tokenizer", "fts3_tokenizer('simple')")):
+            with self.subTest(label):
+                db = self.copy("planted-" + label, hook_port, smtp_port)
+                conn = sqlite3.connect(db)
+                conn.executescript("CREATE TABLE loot (x); CREATE TRIGGER planted AFTER UPDATE ON notification_outbox "
+                                   "BEGIN INSERT INTO loot SELECT %s; END;" % expr)
+                conn.close()
+                sent = len(hook.received) + len(mail.messages)
+                proc = self.notify(db, "--once")
+                conn = sqlite3.connect(db)
+                loot = conn.execute("SELECT count(*) FROM loot").fetchone()[0]
+                conn.close()
+                if label == "control":
+                    self.assertEqual(proc.returncode, 0, proc.stderr)
+                    self.assertGreater(loot, 0)
+                else:
+                    self.assertEqual(proc.returncode, 1)
+                    self.assertIn("unsafe use of %s()" % label, proc.stderr)
+                    self.assertEqual(len(proc.stderr.strip().splitlines()), 1, proc.stderr)
+                    self.assertEqual((loot, len(hook.received) + len(mail.messages)), (0, sent))
+
     def test_usage_and_unusable_databases(self):
         proc = self.notify(os.path.join(self.tmp, "missing.db"), "--once")
         self.assertEqual(proc.returncode, 2)
