@@ -33,10 +33,17 @@ int main(int argc, char** argv) {
   std::printf("%s", railcm::synth::confusion_table(*catalogue, trial).c_str());
   for (const std::string& miss : trial.misses) std::printf("  %s\n", miss.c_str());
   const int passages = trial.catalogue_passages + trial.foreign_passages;
-  std::printf("catalogue trains recognised right: %d / %d = %.2f %% (target >= 99 %%)\n", trial.catalogue_right,
-              trial.catalogue_passages, 100.0 * trial.catalogue_right / trial.catalogue_passages);
-  std::printf("foreign trains read 'unknown':     %d / %d = %.2f %% (target >= 99 %%)\n", trial.foreign_unknown,
-              trial.foreign_passages, 100.0 * trial.foreign_unknown / trial.foreign_passages);
+  const auto share = [](const char* what, int right, int of) {
+    std::printf("%s%d / %d = %.2f %%\n", what, right, of, of > 0 ? 100.0 * right / of : 0.0);
+  };
+  share("catalogue trains recognised right: ", trial.catalogue_right, trial.catalogue_passages);
+  share("  unclipped recordings (target >= 99 %): ", trial.catalogue_right - trial.clipped_catalogue_right,
+        trial.catalogue_passages - trial.clipped_catalogue_passages);
+  share("  clipped recordings:                    ", trial.clipped_catalogue_right, trial.clipped_catalogue_passages);
+  share("foreign trains read 'unknown':     ", trial.foreign_unknown, trial.foreign_passages);
+  share("  unclipped recordings (target >= 99 %): ", trial.foreign_unknown - trial.clipped_foreign_unknown,
+        trial.foreign_passages - trial.clipped_foreign_passages);
+  share("  clipped recordings (target >= 99 %):   ", trial.clipped_foreign_unknown, trial.clipped_foreign_passages);
   std::printf("worst speed error of a recognised passage: %.3f %% (target <= 1 %%); %d passages beyond 1 %%\n",
               100 * trial.worst_speed_error, trial.speeds_off);
   std::printf("recogniser CPU time: %.3f ms per passage over %d passages\n", 1e3 * trial.seconds_recognising / passages,

@@ -109,6 +109,10 @@ Status make_detection_signal(ConstVecRef accel, double fs, DetectionSignal& out)
   if (!(fs > 0) || !std::isfinite(fs)) return Status::Error("fs = " + fmt_num(fs) + " Hz must be > 0");
   const double step_real = std::floor(fs / kDetectionRate);
   const int step = step_real >= 2 && step_real < 1e6 ? static_cast<int>(step_real) : 1;
+  return decimate_signal(accel, fs, step, out);
+}
+
+Status decimate_signal(ConstVecRef accel, double fs, int step, DetectionSignal& out) {
   out.rate = fs / step;
   const Eigen::Index n = accel.size();
   const int half = kDetectionHalfTaps * step;
@@ -126,8 +130,8 @@ Status make_detection_signal(ConstVecRef accel, double fs, DetectionSignal& out)
   Vec padded(n + 2 * half);
   padded.segment(half, n) = accel;
   for (int k = 1; k <= half; ++k) {
-    padded[half - k] = accel[k];
-    padded[half + n - 1 + k] = accel[n - 1 - k];
+    padded[half - k] = accel[std::min<Eigen::Index>(k, n - 1)];
+    padded[half + n - 1 + k] = accel[std::max<Eigen::Index>(n - 1 - k, 0)];
   }
   return filter_decimate(padded, taps, half, step, static_cast<int>(n / step), out.samples);
 }

@@ -52,6 +52,9 @@ struct DetectionSignal {
   double rate = 0;  // Hz
 };
 Status make_detection_signal(ConstVecRef accel, double fs, DetectionSignal& out);
+// The same low-pass and decimation by a given step (1: a copy); also for a detection signal's
+// own coarser copies (train_recognition.hpp).
+Status decimate_signal(ConstVecRef accel, double fs, int step, DetectionSignal& out);
 
 // The band-passed quasi-static part of accel; shared by bogie detection and speed estimation.
 Status quasi_static_band(ConstVecRef accel, double fs, double speed, Vec& band);

@@ -22,4 +22,18 @@ bool shows_clipping(ConstVecRef accel) {
   return (accel.array().abs() == top).count() >= kMinClippedSamples;
 }
 
+std::vector<double> clipping_bursts(ConstVecRef accel, double fs) {
+  std::vector<double> bursts;
+  if (!shows_clipping(accel) || !(fs > 0)) return bursts;
+  const double top = accel.cwiseAbs().maxCoeff();
+  double last = -1e300;
+  for (Eigen::Index i = 0; i < accel.size(); ++i) {
+    if (std::fabs(accel[i]) != top) continue;
+    const double t = static_cast<double>(i) / fs;
+    if (t - last >= kClipBurstGap) bursts.push_back(t);
+    last = t;
+  }
+  return bursts;
+}
+
 }  // namespace railcm

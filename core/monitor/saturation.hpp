@@ -2,6 +2,8 @@
 // clipped passages for displacement reconstruction: a clipped signal is no longer physical.
 #pragma once
 
+#include <vector>
+
 #include "core/eigen_types.hpp"
 #include "core/status.hpp"
 
@@ -22,5 +24,11 @@ Status is_saturated(ConstVecRef accel, double range_g, bool& saturated);
 // at 2 kHz in float32, does not repeat its exact value).
 inline constexpr int kMinClippedSamples = 3;
 bool shows_clipping(ConstVecRef accel);
+
+// The clipping bursts of a recording that shows clipping (shows_clipping): its samples at the
+// largest |value|, those less than kClipBurstGap apart taken as one burst (one axle's impact),
+// as the time of its first sample, s. Empty when the recording shows none.
+inline constexpr double kClipBurstGap = 0.020;  // s
+std::vector<double> clipping_bursts(ConstVecRef accel, double fs);
 
 }  // namespace railcm

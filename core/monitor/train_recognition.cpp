@@ -8,9 +8,11 @@
 
 #include "core/format.hpp"
 #include "core/monitor/peak_position.hpp"
+#include "core/monitor/saturation.hpp"
 
 namespace railcm {
 namespace {
+
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // The dynamic programme's gate and scale for a neighbour distance d, m: loose, since the speed
@@ -40,6 +42,11 @@ struct Slot {
   int count = 0;         // vehicles of its group so far, counting this one (0: not counted)
   bool vehicle_first = false, unit_first = false, unit_last = false;
   std::vector<std::pair<int, double>> next;  // slot, distance to it (m)
+  struct Over {
+    int via, to;
+    double d;
+  };
+  std::vector<Over> next_over;  // the slots two on, through `via`, at distance d (m)
 };
 
 // Groups of at most kMaxCountedGroup vehicles (train_catalogue.hpp) are counted by the dynamic
@@ -106,6 +113,11 @@ std::vector<Slot> unit_slots(const TrainType& type, const TrainCatalogue& catalo
     if (span.k + 1 < groups) link(firsts(span.o, span.k + 1, first_count(span.o, span.k + 1)));
     else if (type.max_units > 1) link(firsts(0, 0, first_count(0, 0))), link(firsts(1, 0, first_count(1, 0)));
   }
+  for (Slot& s : slots) {
+    for (const auto& [via, d1] : s.next) {
+      for (const auto& [to, d2] : slots[via].next) s.next_over.push_back({via, to, d1 + d2});
+    }
+  }
   return slots;
 }
 
@@ -116,68 +128,151 @@ struct Profile {
 };
 
 struct Reading {
+  std::vector<double> times;  // of the peaks read as axles (spurious ones left out)
   std::vector<int> slots;     // per axle
-  std::vector<double> gaps;   // per neighbour pair: the type's distance, m
+  std::vector<char> unsure;   // per axle: its pulse is displaced, its time not used
+  std::vector<double> gaps;   // per neighbour pair of axles: the type's distance, m
+  int spurious = 0, unsure_axles = 0;
   double cost = kInf;
 };
 
-// The best reading of the axle times as consecutive slots, distances read along `profile`.
-bool best_reading(const std::vector<Slot>& slots, const std::vector<double>& t, const Profile& profile,
-                  bool start_open, bool end_open, Reading& out) {
+// The pulses of one band: times (s), and which ones are weak (below kWeakPulseShare of the median
+// height).
+struct Pulses {
+  std::vector<double> t;
+  std::vector<char> weak;
+};
+
+// How the dynamic programme reached a peak from an earlier one, packed with the slots involved.
+enum Step : uint32_t { kStart = 0, kNext, kOverWeak, kOverUnsure, kOverWeakThenUnsure, kOverUnsureThenWeak, kStartOverWeak };
+constexpr int kSlotBits = 13;  // kMaxTrainSlots = 2^13
+static_assert((1 << kSlotBits) >= kMaxTrainSlots);
+constexpr uint32_t kSlotMask = (1u << kSlotBits) - 1;
+uint32_t pack(Step step, int from_slot, int unsure_slot) {
+  return static_cast<uint32_t>(step) << (2 * kSlotBits) | static_cast<uint32_t>(from_slot) << kSlotBits |
+         static_cast<uint32_t>(unsure_slot);
+}
+constexpr int kStepPeaks[] = {0, 1, 2, 2, 3, 3, 0};  // how many peaks back the step comes from
+
+// The best reading of the pulses as consecutive slots, distances read along `profile`. Beside
+// neighbour distances, a step may pass over a weak pulse that is no axle (the ringing of a violent
+// impact), or over an axle whose pulse that impact displaced (kept, its time not used): the
+// distance then checked is the one across it. Each costs kIrregularCost.
+bool best_reading(const std::vector<Slot>& slots, const Pulses& pulses, const Profile& profile, bool start_open,
+                  bool end_open, Reading& out) {
+  const std::vector<double>& t = pulses.t;
   const size_t n = t.size(), S = slots.size();
-  std::vector<double> cost(S), next_cost(S);
-  std::vector<int> back(n * S, -1);
-  for (size_t s = 0; s < S; ++s) cost[s] = (start_open || slots[s].unit_first) ? 0.0 : kInf;
+  std::vector<double> cost(4 * S, kInf);  // a ring of the rows of peaks i .. i + 3
+  std::vector<uint32_t> back(n * S, 0);
+  std::vector<char> alive(n, 0);
+  auto row = [&](size_t i) { return cost.data() + (i % 4) * S; };
+  for (size_t s = 0; s < S; ++s) {
+    if (!start_open && !slots[s].unit_first) continue;
+    row(0)[s] = 0.0, alive[0] = 1;
+    if (n > 1 && pulses.weak[0]) row(1)[s] = kIrregularCost, back[S + s] = pack(kStartOverWeak, 0, 0), alive[1] = 1;
+  }
+  std::vector<double> position(n);
+  for (size_t i = 0; i < n; ++i) position[i] = profile.position(t[i]);
+  auto reach = [&](size_t i, size_t j, double base, Step step, size_t from, int mid, int to, double d) {
+    const double err = position[j] - position[i] - d;
+    if (std::fabs(err) > search_gate(d)) return;
+    const double z = err / search_scale(d);
+    const double c = base + z * z;
+    double& here = row(j)[to];
+    if (c < here) here = c, back[j * S + to] = pack(step, static_cast<int>(from), mid), alive[j] = 1;
+  };
   for (size_t i = 0; i + 1 < n; ++i) {
-    std::fill(next_cost.begin(), next_cost.end(), kInf);
-    const double observed = profile.position(t[i + 1]) - profile.position(t[i]);
-    bool alive = false;
+    // Steps reach at most three peaks on: nothing goes on past three dead peaks.
+    if (i >= 2 && !alive[i] && !alive[i - 1] && !alive[i - 2]) return false;
+    std::fill(row(i + 3), row(i + 3) + S, kInf);  // the row of peak i - 1, done with
+    if (!alive[i]) continue;
+    const double* now = row(i);
+    const bool weak1 = i + 2 < n && pulses.weak[i + 1], weak2 = i + 3 < n && pulses.weak[i + 2];
     for (size_t s = 0; s < S; ++s) {
-      if (cost[s] == kInf) continue;
+      const double c = now[s];
+      if (c == kInf) continue;
       for (const auto& [to, d] : slots[s].next) {
-        const double err = observed - d;
-        if (std::fabs(err) > search_gate(d)) continue;
-        const double z = err / search_scale(d);
-        const double c = cost[s] + z * z;
-        if (c < next_cost[to]) next_cost[to] = c, back[(i + 1) * S + to] = static_cast<int>(s), alive = true;
+        reach(i, i + 1, c, kNext, s, 0, to, d);
+        if (weak1) reach(i, i + 2, c + kIrregularCost, kOverWeak, s, 0, to, d);
+      }
+      if (i + 2 >= n) continue;
+      for (const Slot::Over& o : slots[s].next_over) {
+        reach(i, i + 2, c + kIrregularCost, kOverUnsure, s, o.via, o.to, o.d);
+        if (weak1 && i + 3 < n) reach(i, i + 3, c + 2 * kIrregularCost, kOverWeakThenUnsure, s, o.via, o.to, o.d);
+        if (weak2) reach(i, i + 3, c + 2 * kIrregularCost, kOverUnsureThenWeak, s, o.via, o.to, o.d);
       }
     }
-    if (!alive) return false;
-    cost.swap(next_cost);
   }
-  int best = -1;
-  for (size_t s = 0; s < S; ++s) {
-    if ((end_open || slots[s].unit_last) && cost[s] < kInf && (best < 0 || cost[s] < cost[best])) best = static_cast<int>(s);
+  // The last peak, or the one before it with the last weak and no axle.
+  size_t best_i = 0;
+  int best_s = -1;
+  double best_cost = kInf;
+  for (size_t back_by = 0; back_by < 2 && back_by < n; ++back_by) {
+    const size_t i = n - 1 - back_by;
+    if (back_by == 1 && !pulses.weak[n - 1]) break;
+    for (size_t s = 0; s < S; ++s) {
+      const double c = row(i)[s] + (back_by == 1 ? kIrregularCost : 0.0);
+      if ((end_open || slots[s].unit_last) && c < best_cost) best_cost = c, best_i = i, best_s = static_cast<int>(s);
+    }
   }
-  if (best < 0) return false;
-  out.cost = cost[best];
-  out.slots.assign(n, -1);
-  out.slots[n - 1] = best;
-  for (size_t i = n - 1; i > 0; --i) out.slots[i - 1] = back[i * S + out.slots[i]];
-  out.gaps.clear();
-  for (size_t i = 0; i + 1 < n; ++i) {
-    for (const auto& [to, d] : slots[out.slots[i]].next) {
-      if (to == out.slots[i + 1]) {
+  if (best_s < 0) return false;
+  struct Axle {
+    size_t peak;
+    int slot;
+    bool unsure;
+  };
+  std::vector<Axle> axles;
+  size_t i = best_i;
+  int s = best_s;
+  while (true) {
+    axles.push_back({i, s, false});
+    const uint32_t b = back[i * S + static_cast<size_t>(s)];
+    const auto step = static_cast<Step>(b >> (2 * kSlotBits));
+    if (step == kStart || step == kStartOverWeak) break;
+    const int from = static_cast<int>((b >> kSlotBits) & kSlotMask), mid = static_cast<int>(b & kSlotMask);
+    if (step == kOverUnsure || step == kOverUnsureThenWeak) axles.push_back({i - kStepPeaks[step] + 1, mid, true});
+    if (step == kOverWeakThenUnsure) axles.push_back({i - 1, mid, true});
+    i -= static_cast<size_t>(kStepPeaks[step]);
+    s = from;
+  }
+  std::reverse(axles.begin(), axles.end());
+  out = Reading();
+  out.cost = best_cost;
+  for (const Axle& a : axles) {
+    out.times.push_back(t[a.peak]), out.slots.push_back(a.slot), out.unsure.push_back(a.unsure);
+    out.unsure_axles += a.unsure;
+  }
+  out.spurious = static_cast<int>(n - axles.size());
+  for (size_t k = 0; k + 1 < out.slots.size(); ++k) {
+    for (const auto& [to, d] : slots[out.slots[k]].next) {
+      if (to == out.slots[k + 1]) {
         out.gaps.push_back(d);
         break;
       }
     }
   }
-  return out.gaps.size() + 1 == n;
+  return out.gaps.size() + 1 == out.slots.size();
 }
 
-// Least-squares quadratic of the reading's train positions against time.
-bool fit_profile(const std::vector<double>& t, const std::vector<double>& gaps, Profile& p) {
+// Least-squares quadratic of the reading's train positions against time (displaced axles left
+// out).
+bool fit_profile(const Reading& r, Profile& p) {
+  const std::vector<double>& t = r.times;
   const size_t n = t.size();
   if (n < 4) return false;
   double tm = 0;
-  for (double x : t) tm += x;
-  tm /= static_cast<double>(n);
+  size_t used = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!r.unsure[i]) tm += t[i], ++used;
+  }
+  if (used < 4) return false;
+  tm /= static_cast<double>(used);
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
   double s = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (i > 0) s += gaps[i - 1];
+    if (i > 0) s += r.gaps[i - 1];
+    if (r.unsure[i]) continue;
     const double x = t[i] - tm;
     const Eigen::Vector3d row(1.0, x, x * x);
     a += row * row.transpose();
@@ -188,9 +283,12 @@ bool fit_profile(const std::vector<double>& t, const std::vector<double>& gaps, 
   p = Profile{tm, c[0], c[1], c[2]};
   return true;
 }
-
 struct Verdict {
   bool accepted = false, within = false;
+  // Would be accepted with every tolerance kDoubtScale times as wide: a reading that casts doubt
+  // on another type's at another speed.
+  bool plausible = false;
+  double worst = kInf;  // the largest distance error over its tolerance
   Reading reading;
   Profile profile;
   double rms = kInf, rms_tolerance = 0;
@@ -206,26 +304,34 @@ bool group_counts_hold(const TrainType& type, const std::vector<Slot>& slots, co
 // closer than kMaxBogieWheelbase) loosely, since the overlap of the two axles' pulses pulls
 // their peaks together or apart by up to a few per cent of the wheelbase; and between the
 // bogies' centres, where that pull cancels, within kGapToleranceFixed + kGapToleranceShare × d.
-// rms: of the centre distances' errors, m; rms_tolerance: of their tolerances.
-bool distances_within(const std::vector<Slot>& slots, const std::vector<double>& t, const Reading& r,
-                      const Profile& fitted, double scale, double& rms, double& rms_tolerance, int& centre_gaps) {
-  bool within = true;
+// A bogie's centre is found from its axles whose pulses are not displaced; a bogie with none is
+// passed over (the distance across it is checked). rms: of the centre distances' errors, m;
+// rms_tolerance: of their tolerances.
+bool distances_within(const std::vector<Slot>& slots, const Reading& r, const Profile& fitted, double scale,
+                      double& rms, double& rms_tolerance, int& centre_gaps, double& worst) {
+  const std::vector<double>& t = r.times;
+  worst = 0;
   std::vector<double> train_centres, fitted_centres;
   std::vector<bool> single;  // a centre that is an axle alone
-  double s = 0, train_sum = 0, fitted_sum = 0;
-  int in_bogie = 0;
+  double s = 0, train_sum = 0, offset_sum = 0;
+  int in_bogie = 0, seen = 0;
   for (size_t i = 0; i < t.size(); ++i) {
     if (i > 0) s += r.gaps[i - 1];
-    train_sum += s, fitted_sum += fitted.position(t[i]), ++in_bogie;
+    train_sum += s, ++in_bogie;
+    if (!r.unsure[i]) offset_sum += fitted.position(t[i]) - s, ++seen;
     const bool bogie_goes_on = i + 1 < t.size() && r.gaps[i] < kMaxBogieWheelbase && !slots[r.slots[i + 1]].vehicle_first;
     if (bogie_goes_on) {
+      if (r.unsure[i] || r.unsure[i + 1]) continue;
       const double err = fitted.position(t[i + 1]) - fitted.position(t[i]) - r.gaps[i];
-      within = within && std::fabs(err) <= scale * (kWheelbaseToleranceFixed + kWheelbaseToleranceShare * r.gaps[i]);
+      worst = std::max(worst, std::fabs(err) / (scale * (kWheelbaseToleranceFixed + kWheelbaseToleranceShare * r.gaps[i])));
       continue;
     }
-    train_centres.push_back(train_sum / in_bogie), fitted_centres.push_back(fitted_sum / in_bogie);
-    single.push_back(in_bogie == 1);
-    train_sum = fitted_sum = 0, in_bogie = 0;
+    if (seen > 0) {
+      const double centre = train_sum / in_bogie;
+      train_centres.push_back(centre), fitted_centres.push_back(centre + offset_sum / seen);
+      single.push_back(in_bogie == 1);
+    }
+    train_sum = offset_sum = 0, in_bogie = seen = 0;
   }
   double sum = 0, tolerance = 0;
   for (size_t k = 1; k < train_centres.size(); ++k) {
@@ -234,17 +340,19 @@ bool distances_within(const std::vector<Slot>& slots, const std::vector<double>&
     const double limit = scale * (single[k] && single[k - 1] ? single_axle_tolerance(d) : accept_tolerance(d));
     sum += err * err;
     tolerance += limit * limit;
-    within = within && std::fabs(err) <= limit;
+    worst = std::max(worst, std::fabs(err) / limit);
   }
   const double m = static_cast<double>(std::max<size_t>(1, train_centres.size() - 1));
   rms = std::sqrt(sum / m), rms_tolerance = std::sqrt(tolerance / m);
   centre_gaps = static_cast<int>(train_centres.size()) - 1;
-  return within && train_centres.size() >= 2;
+  if (train_centres.size() < 2) worst = kInf;
+  return worst <= 1;
 }
 
 // Reads the axles as `type` from the hypothesis speed v0, refits, and judges the reading.
-Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const std::vector<double>& t, double duration,
+Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const Pulses& pulses, double duration,
                   double v0, double scale) {
+  const std::vector<double>& t = pulses.t;
   Verdict best;
   Profile profile{t.front(), 0.0, v0, 0.0};
   for (int pass = 0; pass < 3; ++pass) {
@@ -254,20 +362,26 @@ Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const s
     const bool start_open = t.front() * v_start < kMinEndClearance;
     const bool end_open = (duration - t.back()) * v_end < kMinEndClearance;
     Reading r;
-    if (!best_reading(slots, t, profile, start_open, end_open, r)) break;
+    if (!best_reading(slots, pulses, profile, start_open, end_open, r)) break;
     Profile fitted;
-    if (!fit_profile(t, r.gaps, fitted)) break;
+    if (!fit_profile(r, fitted)) break;
     Verdict v;
     v.reading = r, v.profile = fitted, v.start_open = start_open, v.end_open = end_open;
-    v.within = distances_within(slots, t, r, fitted, scale, v.rms, v.rms_tolerance, v.centre_gaps);
-    const double span = t.back() - t.front();
-    v.mean_speed = (fitted.position(t.back()) - fitted.position(t.front())) / span;
+    v.within = distances_within(slots, r, fitted, scale, v.rms, v.rms_tolerance, v.centre_gaps, v.worst);
+    // Over the axles whose times are used.
+    const auto first = std::find(r.unsure.begin(), r.unsure.end(), 0) - r.unsure.begin();
+    const auto last = r.unsure.rend() - std::find(r.unsure.rbegin(), r.unsure.rend(), 0) - 1;
+    const double span = r.times[last] - r.times[first];
+    v.mean_speed = (fitted.position(r.times[last]) - fitted.position(r.times[first])) / span;
+    const int irregular = r.spurious + r.unsure_axles;
+    const int allowed = std::max(1, static_cast<int>(r.times.size()) / kAxlesPerIrregular);
     const double dv = 2 * fitted.c2 * span;
     v.speed_change = dv / v.mean_speed;
-    v.accepted = v.within && v.mean_speed >= kMinSpeed && v.mean_speed <= kOverSpeed * type.max_speed &&
-                 std::fabs(v.speed_change) <= kMaxSpeedChange &&
-                 group_counts_hold(type, slots, r, start_open, end_open);
-    if (v.accepted || !best.accepted) best = v;
+    v.plausible = v.worst <= kDoubtScale && irregular <= allowed && v.mean_speed >= kMinSpeed &&
+                  v.mean_speed <= kOverSpeed * type.max_speed && std::fabs(v.speed_change) <= kMaxSpeedChange &&
+                  group_counts_hold(type, slots, r, start_open, end_open);
+    v.accepted = v.plausible && v.within;
+    if (v.accepted || (!best.accepted && (v.plausible || !best.plausible))) best = v;
     if (std::fabs(fitted.c1 / profile.c1 - 1) < 1e-6 && std::fabs(fitted.c2 - profile.c2) < 1e-9) break;
     profile = fitted;
   }
@@ -304,7 +418,7 @@ bool group_counts_hold(const TrainType& type, const std::vector<Slot>& slots, co
 // samples. A violent impact's ringing can split one pulse into two peaks: peaks closer than
 // kMinAxleTravel of travel at the band's speed v are one axle, at their mean time (catalogue
 // axles are 1.8 m apart or more, and a band serves speeds up to 1.5 v).
-std::vector<double> axle_peaks(const Vec& band, double rate, double v) {
+Pulses axle_peaks(const Vec& band, double rate, double v) {
   std::vector<Eigen::Index> at;
   double top = 0;
   for (Eigen::Index i = 1; i + 1 < band.size(); ++i) {
@@ -314,35 +428,68 @@ std::vector<double> axle_peaks(const Vec& band, double rate, double v) {
   for (Eigen::Index i : at) {
     if (band[i] >= 0.1 * top) strong.push_back(band[i]);
   }
-  std::vector<double> times;
-  if (strong.empty()) return times;
+  Pulses out;
+  if (strong.empty()) return out;
   std::nth_element(strong.begin(), strong.begin() + strong.size() * 3 / 4, strong.end());
   const double threshold = kAxleShare * strong[strong.size() * 3 / 4];
   const double merge = kMinAxleTravel / v;
+  std::vector<double> heights;
   bool merged_last = false;
   for (Eigen::Index i : at) {
     if (band[i] < threshold) continue;
     const double t = (static_cast<double>(i) + peak_offset(band, i)) / rate;
-    if (!times.empty() && !merged_last && t - times.back() < merge) {
-      times.back() = 0.5 * (times.back() + t);
+    if (!out.t.empty() && !merged_last && t - out.t.back() < merge) {
+      out.t.back() = 0.5 * (out.t.back() + t);
+      heights.back() = std::max(heights.back(), band[i]);
       merged_last = true;
     } else {
-      times.push_back(t);
+      out.t.push_back(t), heights.push_back(band[i]);
       merged_last = false;
     }
   }
-  return times;
+  std::vector<double> sorted = heights;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  for (double h : heights) out.weak.push_back(h < kWeakPulseShare * median);
+  return out;
 }
+
+// The detection signal and its copies at 1/2, 1/4 and 1/8 of its rate, made when first asked
+// for: a slower band is found on the coarsest copy whose rate is still kBandRateMargin times the
+// band's upper edge (the copies' low-pass is flat to well above that), at a fraction of the cost.
+class CoarseCopies {
+ public:
+  explicit CoarseCopies(const DetectionSignal& signal) : signal_(signal) {}
+  const DetectionSignal& for_band(double v) {
+    const double f_high = v / kQuasiStaticShortWavelength;
+    int level = 0;
+    while (level < kCoarseLevels && signal_.rate / (2 << level) >= kBandRateMargin * f_high) ++level;
+    for (int k = 1; k <= level; ++k) {
+      DetectionSignal& copy = copies_[k - 1];
+      if (copy.rate > 0) continue;
+      const DetectionSignal& finer = k == 1 ? signal_ : copies_[k - 2];
+      if (!decimate_signal(finer.samples, finer.rate, 2, copy).ok()) copy = finer;
+    }
+    return level == 0 ? signal_ : copies_[level - 1];
+  }
+
+ private:
+  static constexpr int kCoarseLevels = 3;
+  static constexpr double kBandRateMargin = 4.0;
+  const DetectionSignal& signal_;
+  DetectionSignal copies_[kCoarseLevels];
+};
 
 // Whether axles read at speed v are bogies whose two axles a band made for too low a speed has
 // merged into one pulse (a train faster than v read through the wrong band, its bogies taken for
 // single axles). In the band made for kMergeCheckFactor × v, such an axle shows as no peak of its
 // own but as two around it, further apart than an impact's ringing splits one pulse
 // (kMinPairSeparation) and within a bogie's wheelbase at v. Merged when most axles show so.
-bool axles_merged(const DetectionSignal& signal, const std::vector<double>& t, double v) {
+bool axles_merged(CoarseCopies& coarse, const std::vector<double>& t, double v) {
   Vec band;
-  if (!quasi_static_band(signal.samples, signal.rate, kMergeCheckFactor * v, band).ok()) return false;
-  const std::vector<double> fine = axle_peaks(band, signal.rate, kMergeCheckFactor * v);
+  const DetectionSignal& level = coarse.for_band(kMergeCheckFactor * v);
+  if (!quasi_static_band(level.samples, level.rate, kMergeCheckFactor * v, band).ok()) return false;
+  const std::vector<double> fine = axle_peaks(band, level.rate, kMergeCheckFactor * v).t;
   size_t pairs = 0;
   for (double x : t) {
     const auto after = std::lower_bound(fine.begin(), fine.end(), x);
@@ -353,6 +500,53 @@ bool axles_merged(const DetectionSignal& signal, const std::vector<double>& t, d
   return 2 * pairs > t.size();
 }
 
+// Another vehicle type whose axles are this one's scaled by `scale` (either way round), within the
+// acceptance's tolerances: read at speed v, this vehicle's axles are that one's at scale × v.
+struct Alias {
+  int vehicle;
+  double scale;
+};
+
+std::vector<std::vector<Alias>> vehicle_aliases(const TrainCatalogue& catalogue) {
+  const std::vector<VehicleType>& vehicles = catalogue.vehicles();
+  std::vector<std::vector<Alias>> out(vehicles.size());
+  for (size_t a = 0; a < vehicles.size(); ++a) {
+    for (size_t b = 0; b < vehicles.size(); ++b) {
+      const VehicleType &va = vehicles[a], &vb = vehicles[b];
+      const size_t n = va.axles.size();
+      const double k = vb.length / va.length;
+      if (vb.axles.size() != n || std::fabs(k - 1) <= kSpeedAgreement) continue;
+      for (bool reversed : {false, true}) {
+        bool alike = true;
+        for (size_t j = 0; j < n && alike; ++j) {
+          const double xb = reversed ? vb.length - vb.axles[n - 1 - j] : vb.axles[j];
+          alike = std::fabs(xb - k * va.axles[j]) <= accept_tolerance(vb.length);
+        }
+        if (alike) {
+          out[a].push_back({static_cast<int>(b), k});
+          break;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+// A type that would fit with wider tolerances, and at what speed.
+struct Doubt {
+  int type;
+  double speed;
+};
+
+// Whether the reading's span, widened by kClipBurstGap, holds more clipping bursts than its
+// axles can have made.
+bool too_many_bursts(const std::vector<double>& bursts, const Reading& r) {
+  if (bursts.empty() || r.times.empty()) return false;
+  const auto from = std::lower_bound(bursts.begin(), bursts.end(), r.times.front() - kClipBurstGap);
+  const auto to = std::upper_bound(bursts.begin(), bursts.end(), r.times.back() + kClipBurstGap);
+  return static_cast<double>(to - from) > kBurstsPerAxle * static_cast<double>(r.times.size()) + kSpareBursts;
+}
+
 struct TypeResult {
   int type = -1;
   Verdict verdict;
@@ -361,12 +555,14 @@ struct TypeResult {
 
 // The best accepted reading of t as each type.
 std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const std::vector<std::vector<Slot>>& slots,
-                                          const std::vector<double>& t, double duration, double v_lo, double v_hi,
-                                          double scale) {
+                                          const Pulses& pulses, double duration, double v_lo, double v_hi,
+                                          double scale, std::vector<Doubt>* doubts = nullptr, int only_type = -1) {
   std::vector<TypeResult> results;
+  const std::vector<double>& t = pulses.t;
   const size_t n = t.size();
   const double anchors[] = {t[1] - t[0], t[n / 2] - t[n / 2 - 1]};
   for (size_t k = 0; k < catalogue.trains().size(); ++k) {
+    if (only_type >= 0 && static_cast<int>(k) != only_type) continue;
     const TrainType& type = catalogue.trains()[k];
     std::vector<double> speeds;
     for (const Slot& s : slots[k]) {
@@ -382,8 +578,10 @@ std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const
     }
     TypeResult best{static_cast<int>(k), {}, {}};
     for (double v : speeds) {
-      Verdict verdict = try_speed(type, slots[k], t, duration, v, scale);
-      verdict.accepted = verdict.accepted && verdict.mean_speed >= v_lo && verdict.mean_speed <= v_hi;
+      Verdict verdict = try_speed(type, slots[k], pulses, duration, v, scale);
+      const bool served = verdict.mean_speed >= v_lo && verdict.mean_speed <= v_hi;
+      verdict.accepted = verdict.accepted && served;
+      if (doubts != nullptr && verdict.plausible && served) doubts->push_back({static_cast<int>(k), verdict.mean_speed});
       if (verdict.accepted && (!best.verdict.accepted || verdict.rms < best.verdict.rms)) best.verdict = verdict;
     }
     if (best.verdict.accepted) results.push_back(best);
@@ -393,9 +591,51 @@ std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const
   return results;
 }
 
-void describe(const TrainCatalogue& catalogue, const std::vector<Slot>& slots, const std::vector<double>& t,
-              const TypeResult& best, TrainRecognition& out) {
+// Another type whose vehicles, at another speed, are the reading's: every vehicle type of the
+// reading has an alias at one common scale, all of them vehicles of that other type, which may
+// run at the scaled speed. Its id, or empty.
+std::string alias_type(const TrainCatalogue& catalogue, const std::vector<std::vector<Alias>>& aliases,
+                       const std::vector<Slot>& slots, const TypeResult& best) {
+  // The vehicle types read whole (a vehicle cut by the recording's end shows too few axles to
+  // tell it from anything).
+  std::vector<int> read;
+  const std::vector<int>& r = best.verdict.reading.slots;
+  for (size_t i = 0; i < r.size();) {
+    size_t end = i + 1;
+    while (end < r.size() && !slots[r[end]].vehicle_first) ++end;
+    const int vehicle = slots[r[i]].vehicle_type;
+    const bool whole = end - i == catalogue.vehicles()[vehicle].axles.size();
+    if (whole && std::find(read.begin(), read.end(), vehicle) == read.end()) read.push_back(vehicle);
+    i = end;
+  }
+  if (read.empty()) return {};
+  for (const Alias& first : aliases[read.front()]) {
+    const double k = first.scale;
+    for (size_t t = 0; t < catalogue.trains().size(); ++t) {
+      const TrainType& other = catalogue.trains()[t];
+      if (static_cast<int>(t) == best.type) continue;
+      const double v = k * best.verdict.mean_speed;
+      if (!(v >= kMinSpeed && v <= kOverSpeed * other.max_speed)) continue;
+      const auto in_other = [&](int vehicle) {
+        return std::any_of(other.groups.begin(), other.groups.end(), [&](const VehicleGroup& g) {
+          return std::find(g.vehicles.begin(), g.vehicles.end(), vehicle) != g.vehicles.end();
+        });
+      };
+      const bool all = std::all_of(read.begin(), read.end(), [&](int vehicle) {
+        return std::any_of(aliases[vehicle].begin(), aliases[vehicle].end(), [&](const Alias& a) {
+          return std::fabs(a.scale / k - 1) <= kSpeedAgreement && in_other(a.vehicle);
+        });
+      });
+      if (all) return other.id;
+    }
+  }
+  return {};
+}
+
+void describe(const TrainCatalogue& catalogue, const std::vector<Slot>& slots, const TypeResult& best,
+              TrainRecognition& out) {
   const Verdict& v = best.verdict;
+  const Reading& r = v.reading;
   out.train_index = best.type;
   out.train_type = catalogue.trains()[best.type].id;
   out.speed = v.mean_speed;
@@ -403,12 +643,15 @@ void describe(const TrainCatalogue& catalogue, const std::vector<Slot>& slots, c
   out.starts_in_view = !v.start_open, out.ends_in_view = !v.end_open;
   out.rms_error = v.rms;
   out.confidence = std::clamp(1 - v.rms / v.rms_tolerance, 0.0, 1.0);
+  out.displaced_axles = r.unsure_axles, out.spurious_pulses = r.spurious;
   out.axles.clear();
   int vehicle = 0;
-  for (size_t i = 0; i < t.size(); ++i) {
-    const Slot& s = slots[v.reading.slots[i]];
+  double position = 0;
+  for (size_t i = 0; i < r.times.size(); ++i) {
+    const Slot& s = slots[r.slots[i]];
+    if (i > 0) position += r.gaps[i - 1];
     if (i > 0 && s.vehicle_first) ++vehicle;
-    out.axles.push_back({t[i], vehicle, s.vehicle_type, s.reversed, s.axle, v.profile.position(t[i]) - v.profile.position(t[0])});
+    out.axles.push_back({r.times[i], vehicle, s.vehicle_type, s.reversed, s.axle, position, r.unsure[i] != 0});
   }
   out.vehicles = vehicle + 1;
 }
@@ -417,38 +660,42 @@ void describe(const TrainCatalogue& catalogue, const std::vector<Slot>& slots, c
 
 struct TrainRecogniser::Slots {
   std::vector<std::vector<Slot>> of_type;  // per train type
+  std::vector<std::vector<Alias>> aliases;  // per vehicle type
 };
 
 TrainRecogniser::TrainRecogniser(const TrainCatalogue& catalogue) : catalogue_(catalogue) {
   auto slots = std::make_unique<Slots>();
   for (const TrainType& type : catalogue.trains()) slots->of_type.push_back(unit_slots(type, catalogue));
+  slots->aliases = vehicle_aliases(catalogue);
   slots_ = std::move(slots);
 }
 
 TrainRecogniser::~TrainRecogniser() = default;
 
-Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& catalogue, TrainRecognition& out) {
-  return TrainRecogniser(catalogue).recognise(signal, out);
-}
-
-Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognition& out, bool clipped) const {
+Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognition& out,
+                                  const std::vector<double>& clip_bursts) const {
   out = TrainRecognition();
+  const bool clipped = !clip_bursts.empty();
   const double scale = clipped ? kClippedToleranceScale : 1.0;
   const TrainCatalogue& catalogue = catalogue_;
   const std::vector<std::vector<Slot>>& slots = slots_->of_type;
   const double rate = signal.rate;
   const double duration = static_cast<double>(signal.samples.size()) / rate;
   // The speed ladder: each band serves the speeds within kLadderStep^±½ of its own.
+  CoarseCopies coarse(signal);
   std::vector<TypeResult> results;
+  std::vector<Doubt> doubts;
   size_t most_axles = 0;
   for (double v = kLadderTop; v * std::sqrt(kLadderStep) >= kMinSpeed; v /= kLadderStep) {
     Vec band;
-    RAILCM_RETURN_IF_ERROR(quasi_static_band(signal.samples, rate, v, band));
-    const std::vector<double> t = axle_peaks(band, rate, v);
+    const DetectionSignal& level = coarse.for_band(v);
+    RAILCM_RETURN_IF_ERROR(quasi_static_band(level.samples, level.rate, v, band));
+    const Pulses pulses = axle_peaks(band, level.rate, v);
+    const std::vector<double>& t = pulses.t;
     most_axles = std::max(most_axles, t.size());
     if (t.size() < static_cast<size_t>(kMinRecognisedAxles) || t.size() > static_cast<size_t>(kMaxReadAxles)) continue;
     const double half = std::sqrt(kLadderStep) * kLadderOverlap;
-    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, t, duration, v / half, v * half, scale);
+    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, pulses, duration, v / half, v * half, scale, &doubts);
     for (TypeResult& r : found) {
       r.axle_times = t;
       auto same = std::find_if(results.begin(), results.end(), [&](const TypeResult& x) { return x.type == r.type; });
@@ -456,7 +703,9 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
       else if (r.verdict.rms < same->verdict.rms) *same = std::move(r);
     }
   }
-  std::erase_if(results, [&](const TypeResult& r) { return axles_merged(signal, r.axle_times, r.verdict.mean_speed); });
+  std::erase_if(results, [&](const TypeResult& r) {
+    return axles_merged(coarse, r.axle_times, r.verdict.mean_speed) || too_many_bursts(clip_bursts, r.verdict.reading);
+  });
   std::sort(results.begin(), results.end(),
             [](const TypeResult& a, const TypeResult& b) { return a.verdict.rms < b.verdict.rms; });
   if (results.empty()) {
@@ -471,12 +720,15 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
   {
     Vec refined_band;
     const double v = results.front().verdict.mean_speed;
-    if (quasi_static_band(signal.samples, rate, v, refined_band).ok()) {
-      const std::vector<double> t = axle_peaks(refined_band, rate, v);
+    const DetectionSignal& level = coarse.for_band(v);
+    if (quasi_static_band(level.samples, level.rate, v, refined_band).ok()) {
+      const Pulses pulses = axle_peaks(refined_band, level.rate, v);
+      const std::vector<double>& t = pulses.t;
       if (t.size() >= static_cast<size_t>(kMinRecognisedAxles) && t.size() <= static_cast<size_t>(kMaxReadAxles)) {
-        std::vector<TypeResult> again = read_as_each_type(catalogue, slots, t, duration, v / 1.1, v * 1.1, scale);
+        std::vector<TypeResult> again =
+            read_as_each_type(catalogue, slots, pulses, duration, v / 1.1, v * 1.1, scale, nullptr, results.front().type);
         for (TypeResult& r : again) {
-          if (r.type == results.front().type && r.verdict.rms <= results.front().verdict.rms * 1.5) {
+          if (r.verdict.rms <= results.front().verdict.rms * 1.5) {
             r.axle_times = t;
             results.front() = std::move(r);
           }
@@ -491,6 +743,29 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     const double excess = a.centre_gaps * (b.rms * b.rms - a.rms * a.rms);
     return excess > kAmbiguityChi2 * kCentreDistanceSigma * kCentreDistanceSigma;
   };
+  // The vehicles in view may be, at another speed, another type's (a cut train of coaches and
+  // one of freight wagons of the same proportions): ambiguous whatever the fit says.
+  if (const std::string other = alias_type(catalogue, slots_->aliases, slots[results[0].type], results[0]); !other.empty()) {
+    out.ambiguous = true;
+    out.note = "not recognised: the vehicles in view read as " + quoted_excerpt(catalogue.trains()[results[0].type].id) +
+               " at " + fmt_num(results[0].verdict.mean_speed) + " m/s are, scaled, vehicles of " + quoted_excerpt(other) +
+               " at another speed";
+    return Status::Ok();
+  }
+  // Another type that fits, even only with kDoubtScale times the tolerances, at another speed is
+  // the one ambiguity that would store a wrong speed (a pattern close to another's uniform
+  // rescaling, such as a cut train of coaches and one of freight wagons): no likelihood decides.
+  const double speed = results[0].verdict.mean_speed;
+  const auto doubt = std::find_if(doubts.begin(), doubts.end(), [&](const Doubt& d) {
+    return d.type != results[0].type && std::fabs(d.speed / speed - 1) > kSpeedAgreement;
+  });
+  if (doubt != doubts.end()) {
+    out.ambiguous = true;
+    out.note = "not recognised: the axles fit " + quoted_excerpt(catalogue.trains()[results[0].type].id) + " at " +
+               fmt_num(speed) + " m/s and nearly " + quoted_excerpt(catalogue.trains()[doubt->type].id) + " at " +
+               fmt_num(doubt->speed) + " m/s";
+    return Status::Ok();
+  }
   if (results.size() > 1 && !clearly_better(results[0].verdict, results[1].verdict)) {
     out.ambiguous = true;
     out.note = "not recognised: the axles fit both " + quoted_excerpt(catalogue.trains()[results[0].type].id) + " (RMS " +
@@ -498,7 +773,7 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
                " (RMS " + fmt_num(results[1].verdict.rms) + " m)";
     return Status::Ok();
   }
-  describe(catalogue, slots[results[0].type], out.axle_times, results[0], out);
+  describe(catalogue, slots[results[0].type], results[0], out);
   return Status::Ok();
 }
 
@@ -546,14 +821,21 @@ std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const Tra
     if (as_it_runs && r.axles[i].reversed) {
       for (int& a : axles) a = n - 1 - a;
     }
-    double sum = 0;
-    size_t found = 0;
+    // The centre's time from the bogie's axles whose pulses are not displaced, each moved by its
+    // distance to the centre.
+    std::vector<size_t> found;
     for (size_t k = i; k <= end; ++k) {
-      if (std::find(axles.begin(), axles.end(), r.axles[k].axle) != axles.end()) sum += r.axles[k].time, ++found;
+      if (std::find(axles.begin(), axles.end(), r.axles[k].axle) != axles.end()) found.push_back(k);
     }
-    if (found == axles.size()) {
+    double centre = 0, sum = 0;
+    size_t used = 0;
+    for (size_t k : found) centre += r.axles[k].position / static_cast<double>(found.size());
+    for (size_t k : found) {
+      if (!r.axles[k].displaced) sum += r.axles[k].time + (centre - r.axles[k].position) / *r.speed, ++used;
+    }
+    if (found.size() == axles.size() && used > 0) {
       BogiePassage b;
-      b.t_center = sum / static_cast<double>(found);
+      b.t_center = sum / static_cast<double>(used);
       const double half = 0.5 * kBogieWindowLength / *r.speed;
       b.t0 = b.t_center - half, b.t1 = b.t_center + half;
       b.strength = 1;

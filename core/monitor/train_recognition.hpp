@@ -2,25 +2,33 @@
 //
 // 1. Axles, on a speed ladder. The recording's quasi-static band (deformation wavelengths 20 m
 //    to 1.5 m, below the crossing impacts) is made for kLadderTop, kLadderTop / kLadderStep, ...
-//    m/s; in each, the axle pulses are the local maxima that reach kAxleShare of the typical
-//    pulse, their times refined between samples, and only speeds within kLadderStep^±½ of the
-//    band's own are read from them. Once a type is found, its axles are found again in the band
-//    made for its own speed and read again.
+//    m/s (the slower bands on copies of the detection signal at 1/2 to 1/8 of its rate); in each,
+//    the axle pulses are the local maxima that reach kAxleShare of the typical pulse, their
+//    times refined between samples, and only speeds within kLadderStep^±½ of the band's own
+//    are read from them. Once a type is found, its axles are found again in the band made for
+//    its own speed and read again.
 // 2. The pattern. Read along a speed profile, the axle times give distances between neighbouring
 //    axles; a train type predicts them (within a vehicle, and from one vehicle's last axle to
 //    the next one's first). Dynamic programming over the type's axle slots (every vehicle of
 //    every group, units either way round, and for groups of up to 12 vehicles the count so far)
 //    finds the reading of the axles as consecutive slots that fits best; the recording may start
-//    or end mid-train where it shows less than kMinEndClearance of quiet track. Speeds tried:
-//    each of the type's neighbour distances over the first and the middle axle interval.
+//    or end mid-train where it shows less than kMinEndClearance of quiet track. At a degraded
+//    crossing a violent impact can displace an axle's pulse or add a weak one beside it: a
+//    reading may pass over such pulses (kIrregularCost, kAxlesPerIrregular), checking the
+//    distance across them. Speeds tried: each of the type's neighbour distances over the first
+//    and the middle axle interval.
 // 3. The speed. Along a reading each axle's position in the train is known; position against
 //    time is fitted by a quadratic (a speed change within the passage) and the reading read
 //    again along the fit. It is accepted when the fit's distances between bogie centres are
 //    within kGapToleranceFixed + kGapToleranceShare × d of the type's, and within each bogie
 //    within kWheelbaseToleranceFixed + kWheelbaseToleranceShare × d (the overlap of two axles'
 //    pulses pulls their peaks together or apart; the pull cancels in the bogie's centre). The
-//    speed is the fit's mean over the recorded axles.
-// 4. The verdict. No type accepted: 'unknown'. More than one: the best, when its centre
+//    speed is the fit's mean over the recorded axles. A clipped recording's reading must not
+//    span more clipping bursts than its axles can make.
+// 4. The verdict. No type accepted: 'unknown'. 'unknown' too, because a wrong speed is worse than
+//    none, when the vehicles in view are, scaled, another type's (a cut train of coaches whose
+//    proportions are a freight wagon's), or when another type fits at another speed even with
+//    kDoubtScale times the tolerances. More than one at one speed: the best, when its centre
 //    distances fit clearly better (kAmbiguityChi2); else 'unknown' (ambiguous).
 //    An unknown train has no speed.
 #pragma once
@@ -47,6 +55,8 @@ inline constexpr double kGapToleranceShare = 0.008;
 // Between two axles that are each alone (two-axle wagons), no neighbour's pulse pulls at either.
 inline constexpr double kSingleAxleToleranceFixed = 0.08;  // m
 inline constexpr double kClippedToleranceScale = 1.6;
+inline constexpr double kBurstsPerAxle = 1.25;
+inline constexpr int kSpareBursts = 2;
 inline constexpr double kWheelbaseToleranceFixed = 0.1;  // m, within a bogie
 inline constexpr double kWheelbaseToleranceShare = 0.1;
 // Two types that both fit: the better decides when its reading's n centre distances have squared
@@ -54,7 +64,18 @@ inline constexpr double kWheelbaseToleranceShare = 0.1;
 // distance as detected.
 inline constexpr double kAmbiguityChi2 = 9.0;
 inline constexpr double kCentreDistanceSigma = 0.03;  // m
+// Another type that fits with kDoubtScale times the tolerances at a speed more than
+// kSpeedAgreement away: always 'unknown'.
+inline constexpr double kSpeedAgreement = 0.01;
+inline constexpr double kDoubtScale = 1.5;
 inline constexpr int kMinRecognisedAxles = 6;
+// A violent impact at a degraded crossing can displace an axle's pulse by more than half a metre
+// or add a weak pulse of its own (below kWeakPulseShare of the median pulse). A reading may pass
+// over such pulses, at kIrregularCost squared scale units each (the distance across them is
+// checked instead), at most one per kAxlesPerIrregular axles read (and at least one).
+inline constexpr double kWeakPulseShare = 0.7;
+inline constexpr double kIrregularCost = 9.0;
+inline constexpr int kAxlesPerIrregular = 6;
 // More pulses than any train has axles (a 2 km freight train has about 600) are not read.
 inline constexpr int kMaxReadAxles = 2000;
 // Quiet travel before the first (after the last) axle that shows the train's end, m: more than
@@ -67,7 +88,8 @@ struct AxleReading {
   int vehicle_type = 0;  // index into TrainCatalogue::vehicles()
   bool reversed = false;  // the vehicle runs rear end first (relative to its listing)
   int axle = 0;        // index into its vehicle type's axles (as listed)
-  double position = 0; // m along the train from the first recorded axle
+  double position = 0; // m along the train from the first recorded axle, as the type places it
+  bool displaced = false;  // its pulse was displaced (by a violent impact): its time is not used
 };
 
 struct TrainRecognition {
@@ -79,6 +101,8 @@ struct TrainRecognition {
   double confidence = 0;           // 0..1: 1 - RMS distance error over its tolerance
   double rms_error = 0;            // m, of the neighbour distances
   bool ambiguous = false;          // more than one type fits about as well
+  int displaced_axles = 0;         // axles read whose pulses were displaced (times not used)
+  int spurious_pulses = 0;         // weak pulses read as no axle
   bool starts_in_view = false;     // the recording shows quiet track before the first axle
   bool ends_in_view = false;       // ... and after the last
   std::vector<double> axle_times;  // s, as detected
@@ -86,21 +110,23 @@ struct TrainRecognition {
   std::string note;                // why unknown
 };
 
-// duration: the recording's length in s. Never fails on a bad recording (it is 'unknown');
-// fails only when the detection signal is unusable (too short for the filters).
-Status recognise_train(const DetectionSignal& signal, const TrainCatalogue& catalogue, TrainRecognition& out);
-
-// The same, with the catalogue's axle slots made once for many passages (safe to share between
-// threads: recognise() is const). It keeps a reference to the catalogue, which must outlive it.
+// Never fails on a bad recording (it is 'unknown'); fails only when the detection signal is
+// unusable (too short for the filters).
+// The catalogue's axle slots are made once, for many passages (safe to share between threads:
+// recognise() is const). It keeps a reference to the catalogue, which must outlive it.
 class TrainRecogniser {
  public:
   explicit TrainRecogniser(const TrainCatalogue& catalogue);
   ~TrainRecogniser();
   TrainRecogniser(const TrainRecogniser&) = delete;
   TrainRecogniser& operator=(const TrainRecogniser&) = delete;
-  // clipped: the recording reached the sensor's range; its distance tolerances are then
-  // kClippedToleranceScale times as wide (a clipped impact bends the quasi-static band).
-  Status recognise(const DetectionSignal& signal, TrainRecognition& out, bool clipped = false) const;
+  // clip_bursts: the recording's clipping bursts (saturation.hpp: clipping_bursts), empty when
+  // it did not clip. A clipped recording's distance tolerances are kClippedToleranceScale times
+  // as wide (a clipped impact bends the quasi-static band), and a reading is refused whose span
+  // holds more bursts than kBurstsPerAxle times its axles plus kSpareBursts (each axle's impact
+  // clips at most once: more bursts are axles that a band for too low a speed merged).
+  Status recognise(const DetectionSignal& signal, TrainRecognition& out,
+                   const std::vector<double>& clip_bursts = {}) const;
   const TrainCatalogue& catalogue() const { return catalogue_; }
 
  private:

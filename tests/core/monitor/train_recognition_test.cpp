@@ -61,10 +61,11 @@ TEST(TrainCatalogue, RefusesBadRowsNamingThem) {
 
 TrainRecognition recognise(const TrainCatalogue& catalogue, const synth::PassageSpec& spec, synth::Passage& p) {
   p = test::make_passage(spec);
+  const Vec accel = test::recorded(p);
   DetectionSignal signal;
-  EXPECT_TRUE(make_detection_signal(test::recorded(p), p.fs, signal).ok());
+  EXPECT_TRUE(make_detection_signal(accel, p.fs, signal).ok());
   TrainRecognition r;
-  EXPECT_TRUE(recognise_train(signal, catalogue, r).ok());
+  EXPECT_TRUE(TrainRecogniser(catalogue).recognise(signal, r, clipping_bursts(accel, p.fs)).ok());
   return r;
 }
 
@@ -112,12 +113,92 @@ TEST(TrainRecognition, ClippingShowsAsARepeatedRailValue) {
   EXPECT_FALSE(shows_clipping(Vec::Zero(100)));
 }
 
+// Coaches and wagons whose axles are the coaches' scaled by 0.75: read without the locomotive
+// that only one of the two types has, the axles cannot tell the trains apart, nor their speeds.
+TrainCatalogue aliased_catalogue() {
+  TrainCatalogue c;
+  const VehicleType coach{"coach", 26.4, {2.45, 4.95, 21.45, 23.95}, 12 * kTonneRec};
+  VehicleType wagon{"wagon", 0.75 * coach.length, {}, 20 * kTonneRec};
+  for (double x : coach.axles) wagon.axles.push_back(0.75 * x);
+  EXPECT_TRUE(c.add_vehicle(coach).ok());
+  EXPECT_TRUE(c.add_vehicle(wagon).ok());
+  EXPECT_TRUE(c.add_vehicle({"loco", 15.52, {2.56, 5.26, 10.26, 12.96}, 19.5 * kTonneRec}).ok());
+  EXPECT_TRUE(c.add_train({"coaches", "passenger", 1, 1, {{{"loco"}, 1, 1}, {{"coach"}, 3, 10}}, "loco", "rear", 160 / 3.6}).ok());
+  EXPECT_TRUE(c.add_train({"wagons", "freight", 1, 1, {{{"wagon"}, 5, 30}}, "", "", 160 / 3.6}).ok());
+  return c;
+}
+
+synth::PassageSpec coach_train(bool loco_in_view) {
+  const TrainCatalogue c = aliased_catalogue();
+  synth::PassageSpec spec;
+  spec.vehicles.push_back({"loco", 15.52, {2.56, 5.26, 10.26, 12.96}, 19.5 * kTonneRec});
+  for (int k = 0; k < 6; ++k) spec.vehicles.push_back({"coach", 26.4, {2.45, 4.95, 21.45, 23.95}, 12 * kTonneRec});
+  spec.speed = 38.0, spec.noise_rms = 0.03, spec.degradation = 0.2, spec.seed = 11;
+  if (!loco_in_view) spec.lead_in = -30.0 / spec.speed;  // starts 30 m into the train
+  return spec;
+}
+
+TEST(TrainRecognition, VehiclesThatAnotherTypesScaleAreAmbiguousWithoutASpeed) {
+  const TrainCatalogue catalogue = aliased_catalogue();
+  synth::Passage p;
+  const TrainRecognition cut = recognise(catalogue, coach_train(false), p);
+  EXPECT_EQ(cut.train_type, "unknown");
+  EXPECT_FALSE(cut.speed.has_value());
+  EXPECT_TRUE(cut.ambiguous);
+  EXPECT_NE(cut.note.find("scaled"), std::string::npos) << cut.note;
+  // With the locomotive in view, the coaches' type alone fits.
+  const TrainRecognition whole = recognise(catalogue, coach_train(true), p);
+  ASSERT_EQ(whole.train_type, "coaches") << whole.note;
+  EXPECT_NEAR(*whole.speed / p.mean_speed, 1.0, 0.01);
+}
+
+// At a crossing in the worst fixture crossing's state (VAD 131: degradation 1, UIC60, ±100 g, most
+// passages clipped), the heaviest impacts displace an axle's pulse by up to half a metre or add a
+// weak pulse beside it; the reading passes over them. Wanted: three in four X2 passages typed
+// there, every one at its speed.
+TEST(TrainRecognition, PulsesDisplacedByViolentImpactsDoNotHideTheTrain) {
+  const TrainCatalogue catalogue = x2_and_emu_catalogue();
+  int displaced = 0, recognised = 0;
+  constexpr int kPassages = 12;
+  for (int k = 0; k < kPassages; ++k) {
+    synth::PassageSpec spec;
+    spec.train = "X2", spec.n_coaches = 5, spec.power_car_leading = k % 2 == 0;
+    spec.speed = 34.0 + 0.5 * k, spec.speed_drift = 0.01, spec.support = "stiff", spec.sensor_position = 0.9;
+    spec.degradation = 1.0, spec.noise_rms = 0.03, spec.range_g = 100, spec.seed = 100 + k;
+    synth::Passage p;
+    const TrainRecognition r = recognise(catalogue, spec, p);
+    if (r.train_type != "X2") continue;
+    ++recognised;
+    displaced += r.displaced_axles + r.spurious_pulses;
+    EXPECT_NEAR(*r.speed / p.mean_speed, 1.0, 0.01) << "passage " << k;
+  }
+  EXPECT_GE(4 * recognised, 3 * kPassages);
+  EXPECT_GT(displaced, 0);  // the case arises
+}
+
+TEST(TrainRecognition, ClippingBurstsAreOnePerImpact) {
+  Vec x = Vec::Zero(4000);
+  for (double at : {0.5, 0.9, 1.31}) {  // s; three bursts of ringing at 500 Hz, 10 ms long
+    const auto i0 = static_cast<Eigen::Index>(at * 2000);
+    for (Eigen::Index i = 0; i < 20; ++i) {
+      const double t = static_cast<double>(i);
+      x[i0 + i] = 900.0 * std::exp(-t / 12.0) * std::sin(0.5 * M_PI * t + 0.3 + at);
+    }
+  }
+  const Vec clipped = x.cwiseMin(490.0).cwiseMax(-490.0);
+  const std::vector<double> bursts = clipping_bursts(clipped, 2000);
+  ASSERT_EQ(bursts.size(), 3u);
+  EXPECT_NEAR(bursts[0], 0.5, 0.003);
+  EXPECT_NEAR(bursts[2], 1.31, 0.003);
+  EXPECT_TRUE(clipping_bursts(x, 2000).empty());
+}
+
 TEST(TrainRecognition, QuietRecordingIsUnknown) {
   const TrainCatalogue catalogue = x2_and_emu_catalogue();
   DetectionSignal signal;
   ASSERT_TRUE(make_detection_signal(Vec::Zero(16000), 2000, signal).ok());
   TrainRecognition r;
-  ASSERT_TRUE(recognise_train(signal, catalogue, r).ok());
+  ASSERT_TRUE(TrainRecogniser(catalogue).recognise(signal, r).ok());
   EXPECT_EQ(r.train_type, "unknown");
   EXPECT_FALSE(r.speed.has_value());
 }
