@@ -123,19 +123,20 @@ Status TrainCatalogue::add_train(const TrainTypeRow& row) {
   return Status::Ok();
 }
 
-bool same_axles(const VehicleType& a, const VehicleType& b, bool mirrored) {
-  constexpr double kSame = 0.01;  // m
+bool same_axles(const VehicleType& a, const VehicleType& b, bool mirrored, double within) {
   const size_t n = a.axles.size();
-  if (b.axles.size() != n || std::fabs(a.length - b.length) > kSame) return false;
+  if (b.axles.size() != n || std::fabs(a.length - b.length) > within) return false;
   for (size_t j = 0; j < n; ++j) {
     const double other = mirrored ? b.length - b.axles[n - 1 - j] : b.axles[j];
-    if (std::fabs(a.axles[j] - other) > kSame) return false;
+    if (std::fabs(a.axles[j] - other) > within) return false;
   }
   return true;
 }
 
 bool unit_is_palindrome(const TrainType& type, const TrainCatalogue& catalogue) {
-  auto symmetric = [&](int k) { return same_axles(catalogue.vehicles()[k], catalogue.vehicles()[k], true); };
+  auto symmetric = [&](int k) {
+    return same_axles(catalogue.vehicles()[k], catalogue.vehicles()[k], true, kIndistinguishableAxles);
+  };
   const size_t groups = type.groups.size();
   for (size_t g = 0; g < groups; ++g) {
     const VehicleGroup& a = type.groups[g];

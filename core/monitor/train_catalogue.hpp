@@ -70,13 +70,19 @@ inline constexpr int kMaxTrainSlots = 8192;
 
 class TrainCatalogue;
 
-// Whether two vehicle types have the same length and axles within 1 cm, `b` as listed or, with
-// mirrored, turned round (b's axles measured from its rear). same_axles(v, v, true): v is symmetric.
-bool same_axles(const VehicleType& a, const VehicleType& b, bool mirrored);
+// Whether two vehicle types have the same length and axles within `within` (m), `b` as listed or,
+// with mirrored, turned round (b's axles measured from its rear). same_axles(v, v, true): v is
+// symmetric.
+inline constexpr double kSameAxles = 0.01;  // m
+// Axles closer than this to another vehicle's cannot be told from them by their pulses (the
+// recogniser's distance tolerance, train_recognition.hpp: kGapToleranceFixed).
+inline constexpr double kIndistinguishableAxles = 0.15;  // m
+bool same_axles(const VehicleType& a, const VehicleType& b, bool mirrored, double within = kSameAxles);
 
 // Whether a type's unit reads the same either way round (its groups mirror each other and every
-// vehicle in them is symmetric, as a Regina unit of two alike cars): the axles then cannot tell
-// which way a unit runs, and its reference bogie's 'front' and 'rear' are taken as it runs.
+// vehicle in them is symmetric within kIndistinguishableAxles, as a Regina unit of two alike cars
+// or an X60 whose ends differ by 2 cm): the axles then cannot tell which way a unit runs, and its
+// reference bogie's 'front' and 'rear' are taken as it runs.
 bool unit_is_palindrome(const TrainType& type, const TrainCatalogue& catalogue);
 
 class TrainCatalogue {

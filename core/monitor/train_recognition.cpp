@@ -15,6 +15,7 @@ namespace {
 
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+static_assert(kIndistinguishableAxles == kGapToleranceFixed);
 // The dynamic programme's gate and scale for a neighbour distance d, m: loose, since the speed
 // it reads the axles at may be a few per cent off before the fit.
 double search_gate(double d) { return 0.3 + 0.04 * d; }
@@ -30,6 +31,7 @@ constexpr double kMaxSpeedChange = 0.03;
 constexpr double kMergeCheckFactor = 2.25;
 constexpr double kMinPairSeparation = 0.035;  // s
 constexpr double kMinAxleTravel = 1.2;         // m
+constexpr double kSettledShare = 0.5;          // of the tolerances
 
 // One axle of a unit as it passes, in the unit's orientation.
 struct Slot {
@@ -556,13 +558,12 @@ struct TypeResult {
 // The best accepted reading of t as each type.
 std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const std::vector<std::vector<Slot>>& slots,
                                           const Pulses& pulses, double duration, double v_lo, double v_hi,
-                                          double scale, std::vector<Doubt>* doubts = nullptr, int only_type = -1) {
+                                          double scale, std::vector<Doubt>& doubts) {
   std::vector<TypeResult> results;
   const std::vector<double>& t = pulses.t;
   const size_t n = t.size();
   const double anchors[] = {t[1] - t[0], t[n / 2] - t[n / 2 - 1]};
   for (size_t k = 0; k < catalogue.trains().size(); ++k) {
-    if (only_type >= 0 && static_cast<int>(k) != only_type) continue;
     const TrainType& type = catalogue.trains()[k];
     std::vector<double> speeds;
     for (const Slot& s : slots[k]) {
@@ -581,8 +582,10 @@ std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const
       Verdict verdict = try_speed(type, slots[k], pulses, duration, v, scale);
       const bool served = verdict.mean_speed >= v_lo && verdict.mean_speed <= v_hi;
       verdict.accepted = verdict.accepted && served;
-      if (doubts != nullptr && verdict.plausible && served) doubts->push_back({static_cast<int>(k), verdict.mean_speed});
+      if (verdict.plausible && served) doubts.push_back({static_cast<int>(k), verdict.mean_speed});
       if (verdict.accepted && (!best.verdict.accepted || verdict.rms < best.verdict.rms)) best.verdict = verdict;
+      // A reading well within every tolerance is the one the other hypotheses would converge to.
+      if (best.verdict.accepted && best.verdict.worst < kSettledShare) break;
     }
     if (best.verdict.accepted) results.push_back(best);
   }
@@ -686,7 +689,13 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
   std::vector<TypeResult> results;
   std::vector<Doubt> doubts;
   size_t most_axles = 0;
-  for (double v = kLadderTop; v * std::sqrt(kLadderStep) >= kMinSpeed; v /= kLadderStep) {
+  // The fastest band needed is the slowest that still serves the catalogue's top speed.
+  const double half = std::sqrt(kLadderStep) * kLadderOverlap;
+  double fastest = kMinSpeed;
+  for (const TrainType& type : catalogue.trains()) fastest = std::max(fastest, kOverSpeed * type.max_speed);
+  double top = kLadderTop;
+  while (top / kLadderStep * half >= fastest && top / kLadderStep * std::sqrt(kLadderStep) >= kMinSpeed) top /= kLadderStep;
+  for (double v = top; v * std::sqrt(kLadderStep) >= kMinSpeed; v /= kLadderStep) {
     Vec band;
     const DetectionSignal& level = coarse.for_band(v);
     RAILCM_RETURN_IF_ERROR(quasi_static_band(level.samples, level.rate, v, band));
@@ -694,8 +703,7 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     const std::vector<double>& t = pulses.t;
     most_axles = std::max(most_axles, t.size());
     if (t.size() < static_cast<size_t>(kMinRecognisedAxles) || t.size() > static_cast<size_t>(kMaxReadAxles)) continue;
-    const double half = std::sqrt(kLadderStep) * kLadderOverlap;
-    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, pulses, duration, v / half, v * half, scale, &doubts);
+    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, pulses, duration, v / half, v * half, scale, doubts);
     for (TypeResult& r : found) {
       r.axle_times = t;
       auto same = std::find_if(results.begin(), results.end(), [&](const TypeResult& x) { return x.type == r.type; });
@@ -715,26 +723,6 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
                    : "not recognised: the pattern of the axles matches no train type of the catalogue (or more than " +
                          std::to_string(kMaxReadAxles) + " pulses, more than a train has axles)";
     return Status::Ok();
-  }
-  // Found again in the quasi-static band at the type's own speed.
-  {
-    Vec refined_band;
-    const double v = results.front().verdict.mean_speed;
-    const DetectionSignal& level = coarse.for_band(v);
-    if (quasi_static_band(level.samples, level.rate, v, refined_band).ok()) {
-      const Pulses pulses = axle_peaks(refined_band, level.rate, v);
-      const std::vector<double>& t = pulses.t;
-      if (t.size() >= static_cast<size_t>(kMinRecognisedAxles) && t.size() <= static_cast<size_t>(kMaxReadAxles)) {
-        std::vector<TypeResult> again =
-            read_as_each_type(catalogue, slots, pulses, duration, v / 1.1, v * 1.1, scale, nullptr, results.front().type);
-        for (TypeResult& r : again) {
-          if (r.verdict.rms <= results.front().verdict.rms * 1.5) {
-            r.axle_times = t;
-            results.front() = std::move(r);
-          }
-        }
-      }
-    }
   }
   out.axle_times = results.front().axle_times;
   // Two readings that both hold: the better one decides only when the other's squared errors
@@ -798,7 +786,8 @@ std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const Tra
   for (const VehicleGroup& g : type.groups) {
     for (int k : g.vehicles) {
       const VehicleType& w = catalogue.vehicles()[k];
-      lookalike = lookalike || (k != type.reference_vehicle && (same_axles(v, w, false) || same_axles(v, w, true)));
+      lookalike = lookalike || (k != type.reference_vehicle && (same_axles(v, w, false, kIndistinguishableAxles) ||
+                                                                 same_axles(v, w, true, kIndistinguishableAxles)));
     }
   }
   const bool as_it_runs = unit_is_palindrome(type, catalogue);

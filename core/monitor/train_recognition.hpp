@@ -5,8 +5,7 @@
 //    m/s (the slower bands on copies of the detection signal at 1/2 to 1/8 of its rate); in each,
 //    the axle pulses are the local maxima that reach kAxleShare of the typical pulse, their
 //    times refined between samples, and only speeds within kLadderStep^±½ of the band's own
-//    are read from them. Once a type is found, its axles are found again in the band made for
-//    its own speed and read again.
+//    are read from them.
 // 2. The pattern. Read along a speed profile, the axle times give distances between neighbouring
 //    axles; a train type predicts them (within a vehicle, and from one vehicle's last axle to
 //    the next one's first). Dynamic programming over the type's axle slots (every vehicle of
@@ -146,5 +145,6 @@ inline constexpr double kMaxBogieWheelbase = 4.0;  // m
 // shows counts (the X2's cabin-car bogie at the end opposite the power car).
 std::optional<BogiePassage> reference_bogie(const TrainRecognition& r, const TrainCatalogue& catalogue,
                                             double duration);
+
 
 }  // namespace railcm
