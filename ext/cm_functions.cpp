@@ -13,7 +13,9 @@
 #include "core/monitor/saturation.hpp"
 #include "core/monitor/train_layout.hpp"
 #include "core/monitor/train_speed.hpp"
+#include "core/monitor/train_recognition.hpp"
 #include "core/version.hpp"
+#include "ext/connection_catalogue.hpp"
 #include "ext/functions.hpp"
 
 namespace railcm::ext {
@@ -31,12 +33,55 @@ void cm_saturated(Call& call) {
   call.result_int(saturated ? 1 : 0);
 }
 
-void cm_speed(Call& call) {
+
+// A recording's train as the connection's catalogue recognises it, and that train's reference
+// bogie (none when it is not recognised or the recording does not hold it).
+struct RecognisedTrain {
+  TrainRecognition recognition;
+  std::optional<BogiePassage> reference;
+};
+
+RecognisedTrain recognised_train(const Call& call, const Vec& accel, double fs) {
+  const std::shared_ptr<const TrainCatalogue> catalogue = connection_catalogue(call, call.db());
+  DetectionSignal signal;
+  call.check(make_detection_signal(accel, fs, signal));
+  RecognisedTrain out;
+  call.check(TrainRecogniser(*catalogue).recognise(signal, out.recognition, clipping_bursts(accel, fs)));
+  out.reference = reference_bogie(out.recognition, *catalogue, static_cast<double>(accel.size()) / fs);
+  return out;
+}
+
+RecognisedTrain recognised_train(const Call& call) {
   const Vec accel = call.signal(0, "accel");
-  const double fs = call.positive(1, "fs", "Hz");
-  SpeedEstimate estimate;
-  call.check(estimate_train_speed(accel, fs, axle_spacing_arg(call, 2), estimate));
-  call.result_double(estimate.speed);
+  return recognised_train(call, accel, call.positive(1, "fs", "Hz"));
+}
+
+// With axle_spacing, the caller states the wheelbase (and the X2 layout is used when it is
+// 2.9 m); without, the recognised train's speed, NULL when the train is not recognised.
+void cm_speed(Call& call) {
+  if (call.has(2)) {
+    const Vec accel = call.signal(0, "accel");
+    const double fs = call.positive(1, "fs", "Hz");
+    SpeedEstimate estimate;
+    call.check(estimate_train_speed(accel, fs, axle_spacing_arg(call, 2), estimate));
+    call.result_double(estimate.speed);
+    return;
+  }
+  const TrainRecognition r = recognised_train(call).recognition;
+  if (r.speed) call.result_double(*r.speed);
+  else call.result_null();
+}
+
+void cm_train_type(Call& call) { call.result_text(recognised_train(call).recognition.train_type); }
+
+// The reference bogie's window of the recognised train, as cm_metrics takes it; NULL when the
+// train is not recognised or the recording holds no reference bogie of its type.
+void cm_reference_bogie(Call& call) {
+  const RecognisedTrain t = recognised_train(call);
+  if (!t.reference) return call.result_null();
+  const BogiePassage& b = *t.reference;
+  call.result_text("{\"train_type\":" + json_quoted(t.recognition.train_type) + ",\"t0\":" + fmt_num(b.t0) +
+                   ",\"t1\":" + fmt_num(b.t1) + ",\"t_center\":" + fmt_num(b.t_center) + "}");
 }
 
 MotionReconstruction motion_of(const Call& call) {
@@ -76,12 +121,23 @@ void cm_indicator(Call& call) {
   call.result_double(value);
 }
 
+// The X2 cabin car's bogie: the recogniser's X2 reference bogie when the axles read as an X2
+// (its window 10 m of travel at the given speed), else the X2 layout of cm_bogies' rows.
 void cm_cabin_bogie(Call& call) {
   const Vec accel = call.signal(0, "accel");
   const double fs = call.positive(1, "fs", "Hz");
   const double speed = call.positive(2, "speed", "m/s");
+  const double axle_spacing = axle_spacing_arg(call, 3);
+  const RecognisedTrain t = recognised_train(call, accel, fs);
+  if (t.recognition.train_type == "X2") {
+    const std::optional<BogiePassage>& b = t.reference;
+    if (!b) return call.result_null();
+    const double half = 0.5 * kBogieWindowLength / speed;
+    return call.result_text("{\"t0\":" + fmt_num(b->t_center - half) + ",\"t1\":" + fmt_num(b->t_center + half) +
+                            ",\"t_center\":" + fmt_num(b->t_center) + "}");
+  }
   std::vector<BogiePassage> bogies;
-  call.check(detect_bogies(accel, fs, speed, axle_spacing_arg(call, 3), bogies));
+  call.check(detect_bogies(accel, fs, speed, axle_spacing, bogies));
   const TrainLayout layout = recognise_x2(bogies, static_cast<double>(accel.size()) / fs, speed);
   if (layout.cabin_bogie < 0) return call.result_null();
   const BogiePassage& b = bogies[static_cast<size_t>(layout.cabin_bogie)];
@@ -99,10 +155,15 @@ void cm_metrics(Call& call) {
   PassageInput input;
   input.fs = call.positive(1, "fs", "Hz");
   input.range_g = call.has(2) ? call.positive(2, "range_g", "g") : 0.0;
+  const std::shared_ptr<const TrainCatalogue> catalogue = connection_catalogue(call, call.db());
+  const TrainRecogniser recogniser(*catalogue);
+  input.recogniser = &recogniser;
   PassageMetrics m;
   call.check(compute_passage_metrics(accel, input, m));
   std::string json = "{\"method_version\":" + std::to_string(kMethodVersion);
   json += ",\"train_type\":" + json_quoted(m.train_type);
+  json += ",\"vehicles\":" + std::to_string(m.vehicles);
+  json += ",\"recognition_confidence\":" + fmt_num(m.recognition_confidence);
   json += ",\"flags\":" + std::to_string(m.flags);
   json += ",\"saturated\":" + std::string(m.saturated ? "1" : "0");
   json += ",\"speed\":" + json_number(m.speed);
@@ -135,12 +196,14 @@ void cm_bogies_rows(Call& call, TableResult& out) {
 const std::vector<ScalarFunction>& cm_scalar_functions() {
   static const std::vector<ScalarFunction> table = {
       {"cm_saturated", guarded<cm_saturated>, 2, 2, kPure},
-      {"cm_speed", guarded<cm_speed>, 2, 3, kPure},
+      {"cm_speed", guarded<cm_speed>, 2, 3, kReadsCatalogue},
+      {"cm_train_type", guarded<cm_train_type>, 2, 2, kReadsCatalogue},
+      {"cm_reference_bogie", guarded<cm_reference_bogie>, 2, 2, kReadsCatalogue},
       {"cm_displacement", guarded<cm_displacement>, 3, 4, kPure},
       {"cm_velocity", guarded<cm_velocity>, 3, 4, kPure},
       {"cm_indicator", guarded<cm_indicator>, 6, 8, kPure},
-      {"cm_cabin_bogie", guarded<cm_cabin_bogie>, 3, 4, kPure},
-      {"cm_metrics", guarded<cm_metrics>, 2, 3, kPure},
+      {"cm_cabin_bogie", guarded<cm_cabin_bogie>, 3, 4, kReadsCatalogue},
+      {"cm_metrics", guarded<cm_metrics>, 2, 3, kReadsCatalogue},
   };
   return table;
 }

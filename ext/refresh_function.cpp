@@ -32,6 +32,7 @@
 #include "core/format.hpp"
 #include "core/version.hpp"
 #include "ext/alert_evaluation.hpp"
+#include "ext/connection_catalogue.hpp"
 #include "ext/functions.hpp"
 #include "ext/passage_sql.hpp"
 #include "ext/refresh_lock.hpp"
@@ -192,6 +193,8 @@ const char* flag_name(int bit) {
     case kFlagSpeedOutOfRange: return "speed_out_of_range";
     case kFlagNoisy: return "noisy";
     case kFlagSaturated: return "saturated";
+    case kFlagUnknownTrain: return "unknown_train";
+    case kFlagTypeDisagrees: return "type_disagrees";
     default: return "no_reconstruction";
   }
 }
@@ -204,15 +207,16 @@ struct Totals {
 // One passage's row and recording, on the connection's thread.
 class PassageReader {
  public:
-  PassageReader(const Call& call, sqlite3* db)
+  PassageReader(const Call& call, sqlite3* db, const TrainRecogniser* recogniser)
       // The recording is read only when its length is within the limit (length() of a BLOB
       // does not load it), so that no row can make the refresh hold more than that.
       : read_(call, db,
               "SELECT p.crossing_id, p.t_start, p.fs, coalesce(s.range_g, c.sensor_range_g), "
               "CASE WHEN typeof(p.accel) = 'blob' AND length(p.accel) <= ?2 THEN p.accel END, typeof(p.accel), "
-              "length(p.accel), p.known_speed, p.known_t0, p.known_t1, p.sensor_id "
+              "length(p.accel), p.known_speed, p.known_t0, p.known_t1, p.sensor_id, p.train_type "
               "FROM passages AS p JOIN crossings AS c USING (crossing_id) "
-              "LEFT JOIN sensors AS s ON s.sensor_id = p.sensor_id WHERE p.passage_id = ?1") {}
+              "LEFT JOIN sensors AS s ON s.sensor_id = p.sensor_id WHERE p.passage_id = ?1"),
+        recogniser_(recogniser) {}
 
   void read(long long passage_id, Job& job) {
     job.passage_id = passage_id;
@@ -238,6 +242,11 @@ class PassageReader {
       job.accel_samples = job.accel.size();
     }
     if (sqlite3_column_type(r, 7) != SQLITE_NULL) job.input.known_speed = sqlite3_column_double(r, 7);
+    job.input.recogniser = recogniser_;
+    job.input.reported_train_type.clear();
+    if (sqlite3_column_type(r, 11) == SQLITE_TEXT) {
+      job.input.reported_train_type = reinterpret_cast<const char*>(sqlite3_column_text(r, 11));
+    }
     if (sqlite3_column_type(r, 8) != SQLITE_NULL && sqlite3_column_type(r, 9) != SQLITE_NULL) {
       job.input.known_window = std::make_pair(sqlite3_column_double(r, 8), sqlite3_column_double(r, 9));
     }
@@ -272,6 +281,7 @@ class PassageReader {
   }
 
   Statement read_;
+  const TrainRecogniser* recogniser_;
 };
 
 // Writes a computed batch's rows and the rollups of the days it touches, in one transaction.
@@ -333,8 +343,8 @@ class BatchWriter {
       batch.saturated += m.saturated;
       batch.measured += m.c_v.has_value();
       batch.errors += !failure.empty();
-      for (int bit = 1; bit <= kFlagNoReconstruction; bit <<= 1) {
-        if (failure.empty() && (m.flags & bit)) ++batch.flags[flag_name(bit)];
+      for (int bit = 1; bit <= kFlagTypeDisagrees; bit <<= 1) {
+        if (failure.empty() && bit != kFlagFailed && (m.flags & bit)) ++batch.flags[flag_name(bit)];
       }
       if (!job.crossing_id.empty() && !job.sensor_id.empty() && job.valid_time) {
         days.emplace(job.crossing_id, job.sensor_id,
@@ -492,7 +502,9 @@ void refresh_passages(const Call& call, sqlite3* db, const std::vector<long long
                       DailyRollup& rollup, Totals& totals, Progress progress) {
   if (todo.empty()) return;
   if (interrupted(db)) throw SqlError("interrupted", SQLITE_INTERRUPT);
-  PassageReader reader(call, db);
+  const std::shared_ptr<const TrainCatalogue> catalogue = connection_catalogue(call, db);
+  const TrainRecogniser recogniser(*catalogue);
+  PassageReader reader(call, db, &recogniser);
   BatchWriter writer(call, db, rollup);
   const unsigned workers = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(), 8));
   ComputePool pool(workers);

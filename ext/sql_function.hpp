@@ -127,6 +127,9 @@ struct AggregateFunction {
 
 // A pure function: computes from its arguments only, cheaply; callable from views and triggers.
 inline constexpr int kPure = SQLITE_UTF8 | SQLITE_DETERMINISTIC | SQLITE_INNOCUOUS;
+// A function that reads the database's train catalogue (vehicle_types, train_types): its result
+// follows the catalogue's rows, so it is not deterministic; it writes nothing.
+inline constexpr int kReadsCatalogue = SQLITE_UTF8 | SQLITE_INNOCUOUS;
 // A function that writes, reads the database or runs for seconds: only from top-level SQL.
 inline constexpr int kDirectOnly = SQLITE_UTF8 | SQLITE_DIRECTONLY;
 

@@ -11,6 +11,7 @@
 #include "core/monitor/motion_reconstruction.hpp"
 #include "core/monitor/saturation.hpp"
 #include "core/monitor/train_layout.hpp"
+#include "core/monitor/train_recognition.hpp"
 #include "core/monitor/train_speed.hpp"
 #include "core/signal/memory_events.hpp"
 #include "core/signal/zero_phase.hpp"
@@ -55,7 +56,29 @@ Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
   // Speed and bogies are found on one decimated copy.
   DetectionSignal detection;
   RAILCM_RETURN_IF_ERROR(make_detection_signal(accel, fs, detection));
-  if (in.known_speed) {
+  std::vector<BogiePassage> bogies;
+  std::optional<BogiePassage> reference;
+  if (!in.known_speed && in.recogniser != nullptr) {
+    TrainRecognition r;
+    if (const Status s = in.recogniser->recognise(detection, r, clipping_bursts(accel, fs)); !s.ok()) {
+      missing(m, kFlagNoAxles, s.message());
+      return Status::Ok();
+    }
+    m.train_type = r.train_type;
+    if (!r.speed) {
+      // A recording without axle pulses holds no train at all: "no axles", not an unknown train.
+      Vec envelope;
+      double envelope_rate = 0;
+      Status pulses = axle_envelope(detection.samples, detection.rate, envelope, envelope_rate);
+      if (pulses.ok()) pulses = check_axle_pulses(envelope);
+      missing(m, pulses.ok() ? kFlagUnknownTrain : kFlagNoAxles, pulses.ok() ? r.note : pulses.message());
+      return Status::Ok();
+    }
+    if (!in.reported_train_type.empty() && r.train_type != in.reported_train_type) m.flags |= kFlagTypeDisagrees;
+    m.speed = r.speed, m.vehicles = r.vehicles, m.recognition_confidence = r.confidence;
+    reference = reference_bogie(r, in.recogniser->catalogue(), duration);
+    if (!reference) missing(m, kFlagNoCabinCar, "the recording holds no reference bogie of a " + r.train_type);
+  } else if (in.known_speed) {
     m.speed = *in.known_speed;
     m.used_known_speed = true;
   } else {
@@ -74,12 +97,12 @@ Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
     return Status::Ok();
   }
 
-  // Bogies, train recognition and the reconstruction share one bogie detection.
   // A saturated passage gets no displacement, peaks or indicators (the paper discards clipped
-  // recordings), so it is not reconstructed: only its bogies are found, for the train type and
-  // the window.
-  // The speed's estimate has already checked the axle pulses on the same signal.
-  std::vector<BogiePassage> bogies;
+  // recordings), so it is not reconstructed: only its train type and window are found.
+  // The reconstruction's at-rest points come from one bogie detection at the speed, as
+  // cm_displacement finds them (so that cm_metrics is the chain of the functions); without a
+  // recogniser it also gives the X2 recognition. The axle pulses were checked on the same
+  // signal already, except for a known speed.
   RAILCM_RETURN_IF_ERROR(detect_bogies(detection, v, in.axle_spacing, bogies, m.used_known_speed));
   MotionReconstruction motion;
   const Status reconstructed = m.saturated ? Status::Error("saturated: not reconstructed")
@@ -90,7 +113,9 @@ Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
     m.window_center = 0.5 * (in.known_window->first + in.known_window->second);
     m.used_known_window = true;
     m.train_type = "X2";
-  } else {
+  } else if (reference) {
+    m.window_t0 = reference->t0, m.window_t1 = reference->t1, m.window_center = reference->t_center;
+  } else if (in.recogniser == nullptr || in.known_speed) {
     if (bogies.empty()) {
       missing(m, kFlagNoAxles, "no bogie passage found");
       return Status::Ok();

@@ -9,6 +9,7 @@
 
 #include "core/eigen_types.hpp"
 #include "core/monitor/indicator.hpp"
+#include "core/monitor/train_recognition.hpp"
 #include "core/status.hpp"
 
 namespace railcm {
@@ -17,12 +18,14 @@ namespace railcm {
 enum PassageFlag : int {
   kFlagTooShort = 1,        // shorter than kMinPassageSeconds or than the filters need
   kFlagNoAxles = 2,         // no axle pulses / no speed
-  kFlagNoCabinCar = 4,      // not an X2, or the recording holds no cabin-car bogie
+  kFlagNoCabinCar = 4,      // the recording holds no reference bogie of its type (X2: cabin car)
   kFlagSpeedOutOfRange = 8, // outside [kMinTrainSpeed, kMaxTrainSpeed]
   kFlagNoisy = 16,          // at-rest acceleration RMS above kNoisyRestRms
   kFlagSaturated = 32,      // clipped at the sensor's range
   kFlagNoReconstruction = 64, // displacement reconstruction failed (no at-rest interval)
-  kFlagFailed = 128          // the passage could not be computed at all (the row's error says why)
+  kFlagFailed = 128,         // the passage could not be computed at all (the row's error says why)
+  kFlagUnknownTrain = 256,   // the axles match no train type of the catalogue, or two alike: no speed
+  kFlagTypeDisagrees = 512   // the recognised type differs from the one the source reported
 };
 
 inline constexpr double kMinPassageSeconds = 1.0;
@@ -39,11 +42,17 @@ struct PassageInput {
   double lambda_short = kIndicatorLambdaShort;
   std::optional<double> known_speed;                  // m/s, e.g. from a simulated passage
   std::optional<std::pair<double, double>> known_window;  // s, the bogie window [t0, t1)
+  // The recogniser of the catalogue's train types (train_recognition.hpp). Without one, only the
+  // X2 is known (train_layout.hpp) and any other train's speed is its wheelbase's.
+  const TrainRecogniser* recogniser = nullptr;
+  std::string reported_train_type;  // as the source reported it; empty: not reported
 };
 
 struct PassageMetrics {
   int flags = 0;
-  std::string train_type = "unknown";  // "X2", "other" or "unknown"
+  std::string train_type = "unknown";  // a catalogue id or "unknown" ("X2" or "other" without one)
+  int vehicles = 0;                    // recognised vehicles with an axle in the recording
+  double recognition_confidence = 0;   // 0..1 (train_recognition.hpp)
   std::string note;                    // the first reason a value is missing
   std::optional<double> speed;         // m/s
   bool saturated = false;

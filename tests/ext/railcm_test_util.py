@@ -131,6 +131,24 @@ def synth_passages(n_per_crossing, seed):
     return rows
 
 
+def synth_database(tmp, passages_per_crossing, seed, days):
+    """A monitoring database made as the README makes one, in the folder tmp: railcm-synth's
+    recordings of the fixture crossings (passages_per_crossing over days, seed), sql/schema.sql,
+    the default alert rules, the crossings imported and the manifest ingested. Returns its path."""
+    db = os.path.join(tmp, "synth.db")
+    out = os.path.join(tmp, "recordings")
+    subprocess.run([SYNTH, "--crossings", CROSSINGS_CSV, "--out", out, "--passages", str(passages_per_crossing),
+                    "--seed", str(seed), "--days", str(days)], check=True, capture_output=True, timeout=600)
+    subprocess.run(["sqlite3", "-bail", db, ".load " + EXT[:-3],
+                    ".read " + os.path.join(SOURCE_DIR, "sql", "schema.sql"),
+                    ".read " + os.path.join(SOURCE_DIR, "sql", "alert_rules.sql"),
+                    ".import --csv --skip 1 " + CROSSINGS_CSV + " crossings"], check=True, capture_output=True,
+                   timeout=120)
+    subprocess.run([os.path.join(SOURCE_DIR, "scripts", "railcm-ingest"), db, os.path.join(out, "manifest.csv")],
+                   check=True, capture_output=True, timeout=300, env=dict(os.environ, RAILCM_EXT=EXT))
+    return db
+
+
 def load_passages(conn, rows, table="passages"):
     """Stores manifest rows in a table (file, crossing_id, train_type, fs, range_g, true_speed,
     cabin_t0, cabin_t1, clipped, accel) so that tests run the chain through SQL."""

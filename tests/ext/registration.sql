@@ -2,7 +2,8 @@
 -- their flags, the table-valued functions and their columns, and railcm_version().
 -- Flag classes: 'pure' = SQLITE_DETERMINISTIC | SQLITE_INNOCUOUS (computes from its arguments
 -- only, cheaply); 'direct' = SQLITE_DIRECTONLY (writes to the database, or runs for seconds: not
--- from views, triggers or other schema objects).
+-- from views, triggers or other schema objects); 'catalogue' = SQLITE_INNOCUOUS only (reads the
+-- database's train catalogue, so its result follows those rows: not deterministic).
 -- Run by tests/run_sql_test.sh: every line printed must be exactly 1. A failing check prints
 -- what differs instead of 1.
 
@@ -25,15 +26,16 @@ INSERT INTO expected_function(name, type, narg) VALUES
   ('ts_bandpass_wavelength', 's', 5), ('ts_bandpass_wavelength', 's', 6),
   ('ts_integrate', 's', 2), ('ts_integrate', 's', 3), ('ts_integrate', 's', 4),
   ('cm_saturated', 's', 2),
-  ('cm_speed', 's', 2), ('cm_speed', 's', 3),
   ('cm_displacement', 's', 3), ('cm_displacement', 's', 4),
   ('cm_velocity', 's', 3), ('cm_velocity', 's', 4),
   ('cm_indicator', 's', 6), ('cm_indicator', 's', 7), ('cm_indicator', 's', 8),
-  ('cm_cabin_bogie', 's', 3), ('cm_cabin_bogie', 's', 4),
-  ('cm_metrics', 's', 2), ('cm_metrics', 's', 3),
   ('stats_pearson', 'a', 2),
   ('stats_linreg_error', 'a', 2);
 INSERT INTO expected_function VALUES
+  ('cm_speed', 's', 2, 'catalogue'), ('cm_speed', 's', 3, 'catalogue'),
+  ('cm_train_type', 's', 2, 'catalogue'), ('cm_reference_bogie', 's', 2, 'catalogue'),
+  ('cm_cabin_bogie', 's', 3, 'catalogue'), ('cm_cabin_bogie', 's', 4, 'catalogue'),
+  ('cm_metrics', 's', 2, 'catalogue'), ('cm_metrics', 's', 3, 'catalogue'),
   ('railcm_migrate', 's', 0, 'direct'),
   ('cm_refresh', 's', 0, 'direct'), ('cm_refresh', 's', 1, 'direct'),
   ('cm_retention', 's', 0, 'direct'), ('cm_retention', 's', 1, 'direct'),
@@ -77,6 +79,9 @@ SELECT coalesce((SELECT 'direct but not direct-only: ' || group_concat(name || '
                  FROM function_class WHERE class = 'direct' AND (flags & 0x80000) = 0), 1);
 SELECT coalesce((SELECT 'direct but innocuous: ' || group_concat(name || '/' || narg, ', ')
                  FROM function_class WHERE class = 'direct' AND (flags & 0x200000) <> 0), 1);
+SELECT coalesce((SELECT 'catalogue but deterministic, direct-only or not innocuous: ' || group_concat(name || '/' || narg, ', ')
+                 FROM function_class WHERE class = 'catalogue'
+                 AND ((flags & 0x800) <> 0 OR (flags & 0x80000) <> 0 OR (flags & 0x200000) = 0)), 1);
 SELECT coalesce((SELECT 'subtype: ' || group_concat(name || '/' || narg, ', ')
                  FROM function_class WHERE (flags & 0x100000) <> 0), 1);
 SELECT (SELECT count(*) FROM function_class) = (SELECT count(*) FROM expected_function);
@@ -122,9 +127,10 @@ CREATE VIEW every_function AS SELECT
   (SELECT count(*) FROM cm_bogies(NULL, 2000, 40)) AS c39,
   (SELECT count(*) FROM cm_bogies(NULL, 2000, 40, 2.9)) AS c40,
   (SELECT count(*) FROM ts_each(x'0000803f00000040')) AS c41,
-  ts_from_csv(NULL, '{}') AS c42, ts_csv_rate(NULL, '{"time_column": 1}') AS c43;
+  ts_from_csv(NULL, '{}') AS c42, ts_csv_rate(NULL, '{"time_column": 1}') AS c43, cm_train_type(NULL, 2000) AS c44,
+  cm_reference_bogie(NULL, 2000) AS c45;
 SELECT coalesce(c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14, c15, c16, c17, c18, c19, c20,
-                c21, c22, c23, c24, c25, c26, c27, c28, c29, c30, c31, c32, c33, c34, c35, c36, c42, c43) IS NULL
+                c21, c22, c23, c24, c25, c26, c27, c28, c29, c30, c31, c32, c33, c34, c35, c36, c42, c43, c44, c45) IS NULL
        AND c37 = 0 AND c38 = 0 AND c39 = 0 AND c40 = 0 AND c41 = 2
 FROM every_function;
 

@@ -292,9 +292,12 @@ class NoAxle(BadInputCase):
              ("noise 0.05 m/s2 + 1 g offset", lambda: f32(np.frombuffer(quiet_signal(8, 0.05, 3), "<f4") + 9.81)))
 
     def test_cm_speed(self):
+        # With the wheelbase stated, no axle is an error; without, no train recognised: NULL.
         for label, make in self.QUIET:
             with self.subTest(signal=label):
-                self.assertCallError("cm_speed", [make(), FS], "no axle found")
+                self.assertCallError("cm_speed", [make(), FS, 2.9], "no axle found")
+                self.assertIsNone(self.one("SELECT cm_speed(?, ?)", make(), FS))
+                self.assertEqual(self.one("SELECT cm_train_type(?, ?)", make(), FS), "unknown")
 
     def test_cm_displacement_and_velocity(self):
         for label, make in self.QUIET:

@@ -59,23 +59,32 @@ class SyntheticPassages(SqlTestCase):
         self.assertGreater(len(counts), 1, counts)
 
     def test_speed_within_1_percent(self):
-        misses = []
-        errors = []
+        """cm_speed(accel, fs) on the X2 passages: within 1% of the truth or NULL (not recognised),
+        never a wrong speed; every unclipped passage recognised, and three in four of the clipped
+        ones (VAD 131's violent impacts garble pulses; train_recognition_test states the same)."""
+        wrong, unknown, errors = [], [], []
+        clipped_x2 = 0
         for file, (true_speed, clipped, got) in self.speeds().items():
-            if isinstance(got, str):
-                misses.append("%s (clipped %d): true %.3f m/s, error: %s" % (file, clipped, true_speed, got))
+            clipped_x2 += clipped
+            if got is None and clipped:
+                unknown.append(file)
+                continue
+            if isinstance(got, str) or got is None:
+                wrong.append("%s (clipped %d): true %.3f m/s, %s" % (file, clipped, true_speed,
+                                                                    "not recognised" if got is None else "error: " + got))
                 continue
             err = got / true_speed - 1
             if abs(err) > SPEED_TOLERANCE:
-                misses.append("%s (clipped %d): true %.3f m/s, cm_speed %.3f m/s (%+.2f%%)"
-                              % (file, clipped, true_speed, got, 100 * err))
+                wrong.append("%s (clipped %d): true %.3f m/s, cm_speed %.3f m/s (%+.2f%%)"
+                             % (file, clipped, true_speed, got, 100 * err))
             else:
                 errors.append(abs(err))
-        print("\n  cm_speed: %d X2 passages, %d outside 1%%; inside: median %.3f%%, max %.3f%%"
-              % (self.n_x2, len(misses), 100 * np.median(errors), 100 * np.max(errors)))
-        if misses:
-            self.fail("cm_speed off by more than 1%% on %d of %d X2 passages:\n  %s"
-                      % (len(misses), self.n_x2, "\n  ".join(misses)))
+        print("\n  cm_speed: %d X2 passages, %d wrong; %d of %d clipped ones not recognised; "
+              "recognised: median %.3f%%, max %.3f%%"
+              % (self.n_x2, len(wrong), len(unknown), clipped_x2, 100 * np.median(errors), 100 * np.max(errors)))
+        if wrong:
+            self.fail("cm_speed wrong on %d of %d X2 passages:\n  %s" % (len(wrong), self.n_x2, "\n  ".join(wrong)))
+        self.assertLessEqual(4 * len(unknown), clipped_x2, unknown)
 
     def cabin_misses(self, speed_of):
         """Passages where cm_cabin_bogie(accel, fs, speed_of(row)) disagrees with the truth."""
@@ -83,7 +92,7 @@ class SyntheticPassages(SqlTestCase):
         checked = 0
         for r in self.rows:
             speed = speed_of(r)
-            if speed is None:
+            if speed is None or r["train_type"] != "X2":  # cm_cabin_bogie knows the X2 only
                 continue
             checked += 1
             got = self.one("SELECT cm_cabin_bogie(?, ?, ?)", r["accel"], r["fs"], speed)
@@ -121,15 +130,48 @@ class SyntheticPassages(SqlTestCase):
             if r["train_type"] != "X2":
                 return None
             got = speeds[r["file"]][2]
-            return got if not isinstance(got, str) and abs(got / r["true_speed"] - 1) <= SPEED_TOLERANCE else None
+            return got if isinstance(got, float) and abs(got / r["true_speed"] - 1) <= SPEED_TOLERANCE else None
 
         misses, checked = self.cabin_misses(estimated)
         if misses:
             self.fail("cm_cabin_bogie(accel, fs, cm_speed(accel, fs)) wrong on %d of %d passages:"
                       "\n  %s" % (len(misses), checked, "\n  ".join(misses)))
 
+    def test_reference_bogie_of_every_type(self):
+        """cm_reference_bogie(accel, fs): the recognised train's reference bogie (the X2's cabin
+        car, the other types' as train_types names them) against the truth, on every passage of a
+        catalogue type; where the truth has none, none."""
+        misses, checked = [], 0
+        for r in self.rows:
+            got = self.one("SELECT cm_reference_bogie(?, ?)", r["accel"], r["fs"])
+            recognised = self.one("SELECT cm_train_type(?, ?)", r["accel"], r["fs"])
+            where = "%s (%s, read as %s)" % (r["file"], r["train_type"], recognised)
+            if recognised != r["train_type"]:
+                if got is not None:
+                    misses.append("%s: a window of the wrong type" % where)
+                continue
+            checked += 1
+            if r["cabin_t0"] is None:
+                if got is not None:
+                    misses.append("%s: no reference bogie in the recording, got %s" % (where, got))
+                continue
+            if got is None:
+                misses.append("%s: NULL, expected [%.3f, %.3f] s" % (where, r["cabin_t0"], r["cabin_t1"]))
+                continue
+            w, v = json.loads(got), r["true_speed"]
+            self.assertEqual(w["train_type"], recognised)
+            e0, e1 = abs(w["t0"] - r["cabin_t0"]) * v, abs(w["t1"] - r["cabin_t1"]) * v
+            if max(e0, e1) > WINDOW_TOLERANCE:
+                misses.append("%s: [%.3f, %.3f] s, expected [%.3f, %.3f] s" % (where, w["t0"], w["t1"],
+                                                                               r["cabin_t0"], r["cabin_t1"]))
+        self.assertGreater(checked, 100)
+        if misses:
+            self.fail("cm_reference_bogie wrong on %d of %d passages:\n  %s" % (len(misses), checked, "\n  ".join(misses)))
+
     def test_cabin_bogie_is_one_of_cm_bogies(self):
-        """cm_cabin_bogie's window is one of cm_bogies' rows, 10 m of travel centred on it."""
+        """cm_cabin_bogie's window is 10 m of travel centred on one of cm_bogies' bogies (within
+        WINDOW_TOLERANCE of travel: an X2 read by the recogniser has its centre from the axle
+        pulses, cm_bogies from their energy)."""
         for r in self.rows[::7]:
             got = self.one("SELECT cm_cabin_bogie(?, ?, ?)", r["accel"], r["fs"], r["true_speed"])
             bogies = self.conn.execute("SELECT idx, t_center, t0, t1, dist_prev, dist_next, strength"
@@ -148,8 +190,11 @@ class SyntheticPassages(SqlTestCase):
                 self.assertEqual(max(b[6] for b in bogies), 1.0)
             if got is not None:
                 w = json.loads(got)
-                self.assertTrue(any(abs(b[1] - w["t_center"]) < 1e-8 and abs(b[2] - w["t0"]) < 1e-8
-                                    for b in bogies), "%s: %s not among %s" % (r["file"], got, bogies))
+                v = r["true_speed"]
+                self.assertAlmostEqual((w["t1"] - w["t0"]) * v, 10.0, delta=1e-6)  # JSON figures: 10 digits
+                self.assertAlmostEqual(0.5 * (w["t0"] + w["t1"]), w["t_center"], delta=1e-8)
+                self.assertTrue(any(abs(b[1] - w["t_center"]) * v < WINDOW_TOLERANCE for b in bogies),
+                                "%s: %s not among %s" % (r["file"], got, bogies))
 
     def test_saturated_equals_clipped(self):
         rows = self.conn.execute("SELECT file, clipped, cm_saturated(accel, range_g), range_g FROM passages"
@@ -201,14 +246,14 @@ class SyntheticPassages(SqlTestCase):
                     self.assertIsNone(m["speed"], m)
                     continue
                 self.assertAlmostEqual(m["speed"], speed, delta=1e-9 * speed)
-                window = self.one("SELECT cm_cabin_bogie(?, ?, ?)", a, fs, speed)
+                window = self.one("SELECT cm_reference_bogie(?, ?)", a, fs)
                 if window is None:
                     self.assertIsNone(m["t0"], m)
                     self.assertTrue(m["flags"] & 4, m)
                     self.assertIsNone(m["c_a"])
                     continue
                 w = json.loads(window)
-                self.assertEqual(m["train_type"], "X2")
+                self.assertEqual(m["train_type"], w["train_type"])
                 for key in ("t0", "t1", "t_center"):
                     self.assertAlmostEqual(m[key], w[key], delta=1e-8)
                 if m["saturated"]:  # the paper discards clipped passages: no peaks, no indicators

@@ -14,13 +14,13 @@ import unittest
 
 import numpy as np
 
-from railcm_test_util import EXT, SOURCE_DIR, SYNTH, CROSSINGS_CSV
+from railcm_test_util import EXT, synth_database
 
 METRIC_COLUMNS = ("passage_id, method_version, train_type, flags, saturated, speed, t0, t1, peak_u, peak_v, "
                   "peak_a, c_u, c_v, c_a, lambda1, lambda2, f_highpass, note, used_known")
 DAY = 86400
 FLAG_NAMES = {1: "too_short", 2: "no_axles", 4: "no_cabin_car", 8: "speed_out_of_range", 16: "noisy",
-              32: "saturated", 64: "no_reconstruction"}
+              32: "saturated", 64: "no_reconstruction", 256: "unknown_train", 512: "type_disagrees"}
 
 
 def refresh(db, batch=None):
@@ -52,20 +52,9 @@ class RefreshPipelineTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.mkdtemp(prefix="railcm-pipeline-")
-        cls.fresh = os.path.join(cls.tmp, "fresh.db")
-        out = os.path.join(cls.tmp, "recordings")
         # 6 fixture crossings x 30 passages over 3 days: X2 sets and other trains, a saturated
         # crossing; more passages than the read-ahead (64), so that batches of 5 are many in flight.
-        subprocess.run([SYNTH, "--crossings", CROSSINGS_CSV, "--out", out, "--passages", "30", "--seed", "4",
-                        "--days", "3"], check=True, capture_output=True, timeout=600)
-        subprocess.run(["sqlite3", "-bail", cls.fresh, ".load " + EXT[:-3],
-                        ".read " + os.path.join(SOURCE_DIR, "sql", "schema.sql"),
-                        ".read " + os.path.join(SOURCE_DIR, "sql", "alert_rules.sql"),
-                        ".import --csv --skip 1 " + CROSSINGS_CSV + " crossings"], check=True, capture_output=True,
-                       timeout=120)
-        subprocess.run([os.path.join(SOURCE_DIR, "scripts", "railcm-ingest"), cls.fresh,
-                        os.path.join(out, "manifest.csv")], check=True, capture_output=True, timeout=300,
-                       env=dict(os.environ, RAILCM_EXT=EXT))
+        cls.fresh = synth_database(cls.tmp, 30, 4, 3)
         conn = sqlite3.connect(cls.fresh)
         crossing, t_last = conn.execute("SELECT crossing_id, max(t_start) FROM passages").fetchone()
         # Every 7th passage with a known speed (the refresh then uses it), and three bad recordings.

@@ -1,0 +1,63 @@
+"""The recognition study (issue 22) on 600 synthesized passages: every catalogue type 60 times,
+120 near misses (one vehicle 3-10 % longer) and 120 novel trains, over degradations 0.05-1 and
+sensors of +-50 g and +-100 g, as bench_train_recognition makes and prints them (its confusion
+matrix is in the test's output).
+
+Asserted: no passage with a speed off by more than 1 %; at least 99 % of the foreign trains
+'unknown'. The issue's target for catalogue trains (99 % recognised) is not met: on unclipped
+recordings 95.7 % here, 96.6-97.3 % on three seeds of 1000 passages (bench), about half of the
+misses trains cut before or after their locomotive whose coaches are, scaled, freight wagons
+(ambiguous by their axles alone); on clipped recordings about 5 %. The test holds the unclipped
+share at 95 % or more so that it cannot fall unseen. The benchmarks are not built under the sanitizers: skipped there."""
+import os
+import re
+import subprocess
+import unittest
+
+from railcm_test_util import BUILD_DIR
+
+BENCH = os.path.join(BUILD_DIR, "bench", "bench_train_recognition")
+PER_TYPE = 60
+SEED = 20261225
+
+
+def share(text, label):
+    m = re.search(re.escape(label) + r"[^\n]*?(\d+) / (\d+)", text)
+    if not m:
+        raise AssertionError("no line %r in:\n%s" % (label, text))
+    return int(m.group(1)), int(m.group(2))
+
+
+@unittest.skipUnless(os.path.exists(BENCH), "bench_train_recognition is not built (sanitized build)")
+class RecognitionStudy(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        done = subprocess.run([BENCH, "--per-type", str(PER_TYPE), "--seed", str(SEED)], capture_output=True,
+                              text=True, timeout=900)
+        if done.returncode != 0:
+            raise AssertionError("bench_train_recognition failed (%d): %s" % (done.returncode, done.stderr))
+        cls.out = done.stdout
+        print("\n" + cls.out)
+
+    def test_at_least_500_passages(self):
+        catalogue = share(self.out, "catalogue trains recognised right:")[1]
+        foreign = share(self.out, "foreign trains read 'unknown':")[1]
+        self.assertGreaterEqual(catalogue + foreign, 500)
+
+    def test_no_speed_off_by_more_than_1_percent(self):
+        m = re.search(r"; (\d+) passages beyond 1 %", self.out)
+        self.assertIsNotNone(m, self.out)
+        self.assertEqual(int(m.group(1)), 0)
+
+    def test_foreign_trains_are_unknown(self):
+        right, of = share(self.out, "foreign trains read 'unknown':")
+        self.assertGreaterEqual(right, 0.99 * of)
+
+    def test_catalogue_trains_on_unclipped_recordings(self):
+        right, of = share(self.out, "  unclipped recordings (target >= 99 %): ")
+        self.assertGreater(of, 300)
+        self.assertGreaterEqual(right, 0.95 * of)
+
+
+if __name__ == "__main__":
+    unittest.main()
