@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   share("catalogue trains recognised right: ", trial.catalogue_right, trial.catalogue_passages);
   share("  unclipped recordings (target >= 99 %): ", trial.catalogue_right - trial.clipped_catalogue_right,
         trial.catalogue_passages - trial.clipped_catalogue_passages);
+  share("    of those, degradation <= 0.5:         ", trial.healthy_catalogue_right, trial.healthy_catalogue_passages);
   share("  clipped recordings:                    ", trial.clipped_catalogue_right, trial.clipped_catalogue_passages);
   share("foreign trains read 'unknown':     ", trial.foreign_unknown, trial.foreign_passages);
   share("  unclipped recordings (target >= 99 %): ", trial.foreign_unknown - trial.clipped_foreign_unknown,
