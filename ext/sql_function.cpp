@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/format.hpp"
+#include "core/io/recording_codec.hpp"
 #include "core/io/utf8.hpp"
 #include "core/recording_limits.hpp"
 
@@ -26,6 +27,14 @@ const char* type_name(int type) {
 }  // namespace
 
 std::string decode_float32(const void* data, size_t bytes, Vec& out) {
+  if (is_coded_recording(data, bytes)) {
+    std::vector<float> samples;
+    const Status s = decode_recording(data, bytes, static_cast<size_t>(kMaxRecordingSamples), samples);
+    if (!s.ok()) return s.message();
+    out.resize(static_cast<Eigen::Index>(samples.size()));
+    for (size_t i = 0; i < samples.size(); ++i) out[static_cast<Eigen::Index>(i)] = samples[i];
+    return {};
+  }
   if (bytes % 4 != 0) {
     return "invalid float32 BLOB length: must be divisible by 4, found " + std::to_string(bytes);
   }
@@ -143,11 +152,14 @@ Vec Call::signal(int i, const char* name) const {
     fail_arg(i, name, std::string("must be a BLOB of float32 samples, found ") + type_name(type));
   }
   const auto bytes = static_cast<size_t>(sqlite3_value_bytes(argv_[i]));
-  if (bytes / 4 > static_cast<size_t>(kMaxRecordingSamples)) {
-    fail_arg(i, name, over_recording_limit(static_cast<long long>(bytes / 4)), SQLITE_TOOBIG);
+  const void* data = sqlite3_value_blob(argv_[i]);
+  // A coded recording says how many samples it holds (core/io/recording_codec.hpp).
+  const size_t samples = is_coded_recording(data, bytes) ? coded_recording_samples(data, bytes) : bytes / 4;
+  if (samples > static_cast<size_t>(kMaxRecordingSamples)) {
+    fail_arg(i, name, over_recording_limit(static_cast<long long>(samples)), SQLITE_TOOBIG);
   }
   Vec out;
-  const std::string error = decode_float32(sqlite3_value_blob(argv_[i]), bytes, out);
+  const std::string error = decode_float32(data, bytes, out);
   if (!error.empty()) fail_arg(i, name, error);
   return out;
 }
@@ -213,6 +225,10 @@ void Call::result_double(double value) const {
 }
 
 void Call::result_int(long long value) const { sqlite3_result_int64(ctx_, value); }
+
+void Call::result_blob(const void* data, size_t bytes) const {
+  sqlite3_result_blob64(ctx_, data, bytes, SQLITE_TRANSIENT);
+}
 
 void Call::result_text(const std::string& text) const {
   sqlite3_result_text64(ctx_, text.data(), text.size(), SQLITE_TRANSIENT, SQLITE_UTF8);

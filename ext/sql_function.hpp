@@ -67,6 +67,7 @@ class Call {
   void result_double(double value) const;
   void result_int(long long value) const;
   void result_text(const std::string& text) const;
+  void result_blob(const void* data, size_t bytes) const;
   void result_null() const;
 
  private:

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "core/format.hpp"
+#include "core/io/recording_codec.hpp"
 #include "core/io/delimited_text.hpp"
 #include "core/io/delimited_text_options.hpp"
 #include "core/io/sample_text.hpp"
@@ -85,8 +86,22 @@ void ts_from_int16(Call& call) {
   call.result_signal(samples);
 }
 
+// The recording in the codec's lossless form when its samples are a converter's steps and that is
+// smaller, else as float32 (core/io/recording_codec.hpp); every function reads either.
+void ts_encode(Call& call) {
+  const Vec x = call.signal(0, "signal");
+  std::vector<float> samples(static_cast<size_t>(x.size()));
+  for (Eigen::Index i = 0; i < x.size(); ++i) samples[static_cast<size_t>(i)] = static_cast<float>(x[i]);
+  const std::string bytes = encode_recording(samples);
+  call.result_blob(bytes.data(), bytes.size());
+}
+
 void ts_len(Call& call) {
   const std::string_view bytes = call.blob(0, "signal");
+  if (is_coded_recording(bytes.data(), bytes.size())) {  // checked whole, as every function reads it
+    call.result_int(static_cast<long long>(call.signal(0, "signal").size()));
+    return;
+  }
   if (bytes.size() % 4 != 0) {
     call.fail_arg(0, "signal", "invalid float32 BLOB length: must be divisible by 4, found " + std::to_string(bytes.size()));
   }
@@ -189,6 +204,7 @@ const std::vector<ScalarFunction>& ts_scalar_functions() {
       {"ts_from_csv", guarded<ts_from_csv>, 1, 2, kPure},
       {"ts_csv_rate", guarded<ts_csv_rate>, 2, 2, kPure},
       {"ts_from_int16", guarded<ts_from_int16>, 2, 2, kPure},
+      {"ts_encode", guarded<ts_encode>, 1, 1, kPure},
       {"ts_len", guarded<ts_len>, 1, 1, kPure},
       {"ts_rms", guarded<ts_rms>, 1, 1, kPure},
       {"ts_max_abs", guarded<ts_max_abs>, 1, 1, kPure},

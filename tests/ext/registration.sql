@@ -16,7 +16,7 @@ INSERT INTO expected_function(name, type, narg) VALUES
   ('ts_from_csv', 's', 1), ('ts_from_csv', 's', 2),
   ('ts_csv_rate', 's', 2),
   ('ts_from_int16', 's', 2),
-  ('ts_len', 's', 1),
+  ('ts_encode', 's', 1), ('ts_len', 's', 1),
   ('ts_rms', 's', 1),
   ('ts_max_abs', 's', 1),
   ('ts_slice', 's', 4),
@@ -108,7 +108,7 @@ PRAGMA trusted_schema = OFF;
 CREATE VIEW every_function AS SELECT
   railcm_version() AS version,
   ts_from_json(NULL) AS c1, ts_to_json(NULL) AS c2, ts_from_csv(NULL) AS c3, ts_from_csv(NULL, 1) AS c4,
-  ts_from_int16(NULL, 1) AS c5, ts_len(NULL) AS c6, ts_rms(NULL) AS c7, ts_max_abs(NULL) AS c8,
+  ts_from_int16(NULL, 1) AS c5, ts_encode(NULL) AS c5e, ts_len(NULL) AS c6, ts_rms(NULL) AS c7, ts_max_abs(NULL) AS c8,
   ts_slice(NULL, 2000, 0, 1) AS c9, ts_lowpass(NULL, 2000, 100) AS c10, ts_lowpass(NULL, 2000, 100, 2) AS c11,
   ts_highpass(NULL, 2000, 100) AS c12, ts_highpass(NULL, 2000, 100, 2) AS c13,
   ts_bandpass(NULL, 2000, 10, 100) AS c14, ts_bandpass(NULL, 2000, 10, 100, 2) AS c15,

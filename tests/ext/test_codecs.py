@@ -266,5 +266,54 @@ class Unaligned(SqlTestCase):
         self.conn.execute("DROP TABLE u")
 
 
+class CodedRecordings(SqlTestCase):
+    """ts_encode: a logger's samples (whole multiples of its converter's step) in the lossless coded
+    form, which every function reads as it reads float32; a tampered one is an error naming the
+    function and the argument."""
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        rng = np.random.default_rng(5)
+        t = np.arange(16000) / 2000.0
+        step = 2 * 50 * 9.80665 / 2 ** 16  # a 16-bit logger over +-50 g
+        x = 3 * np.sin(2 * np.pi * 7 * t) + rng.normal(0, 0.05, t.size)
+        cls.samples = (np.round(x / step) * step).astype(np.float32)
+        cls.raw = f32(cls.samples)
+
+    def test_round_trip_is_exact_and_smaller(self):
+        coded = self.one("SELECT ts_encode(?)", self.raw)
+        self.assertLess(len(coded) * 2, len(self.raw))  # at least 2x smaller than float32
+        self.assertEqual(self.one("SELECT ts_to_json(?) = ts_to_json(?)", coded, self.raw), 1)
+        self.assertEqual(self.one("SELECT ts_len(?)", coded), 16000)
+        self.assertEqual(self.one("SELECT ts_slice(?, 2000, 0, 8)", coded), self.raw)  # every bit
+
+    def test_every_function_reads_it_as_float32(self):
+        coded = self.one("SELECT ts_encode(?)", self.raw)
+        for sql in ("SELECT ts_rms(?)", "SELECT ts_max_abs(?)", "SELECT ts_to_json(ts_lowpass(?, 2000, 20))",
+                    "SELECT cm_metrics(?, 2000)"):
+            self.assertEqual(self.one(sql, coded), self.one(sql, self.raw), sql)
+
+    def test_samples_on_no_grid_come_back_exactly(self):
+        rng = np.random.default_rng(9)
+        raw = f32(rng.normal(0, 1e3, 4000).astype(np.float32))
+        coded = self.one("SELECT ts_encode(?)", raw)
+        self.assertLessEqual(len(coded), len(raw))
+        self.assertEqual(self.one("SELECT ts_encode(?) = ?", raw, coded), 1)
+        self.assertEqual(self.one("SELECT ts_slice(?, 1, 0, 4000)", coded), raw)
+
+    def test_tampered_or_oversized_is_an_error_naming_the_argument(self):
+        coded = bytearray(self.one("SELECT ts_encode(?)", self.raw))
+        cut = bytes(coded[: len(coded) // 2])
+        self.assertSqlError("SELECT ts_rms(?)", (cut,), "ts_rms", "signal", "corrupt at sample")
+        huge = bytearray(coded)
+        huge[5:9] = (1 << 30).to_bytes(4, "little")
+        with self.assertRaises(sqlite3.Error) as failed:
+            self.conn.execute("SELECT ts_rms(?)", (bytes(huge),)).fetchall()
+        self.assertIn("1073741824", str(failed.exception))
+        self.assertEqual(failed.exception.sqlite_errorcode, sqlite3.SQLITE_TOOBIG)
+        self.assertIsNone(self.one("SELECT ts_encode(NULL)"))
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -1,0 +1,280 @@
+#include "core/io/recording_codec.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace railcm {
+namespace {
+
+uint64_t zigzag(int64_t v) { return (static_cast<uint64_t>(v) << 1) ^ static_cast<uint64_t>(v >> 63); }
+int64_t unzigzag(uint64_t z) { return static_cast<int64_t>(z >> 1) ^ -static_cast<int64_t>(z & 1); }
+
+uint32_t float_bits(float x) { return std::bit_cast<uint32_t>(x); }
+
+// The float32 a sample of k quanta decodes to.
+float sample_of(int64_t k, double q) { return static_cast<float>(static_cast<double>(k) * q); }
+
+class BitWriter {
+ public:
+  explicit BitWriter(std::string& out) : out_(out) {}
+  void bit(bool b) {
+    if (used_ == 0) out_.push_back('\0');
+    if (b) out_.back() = static_cast<char>(static_cast<unsigned char>(out_.back()) | (1u << used_));
+    used_ = (used_ + 1) % 8;
+  }
+  void bits(uint64_t v, int count) {
+    for (int i = 0; i < count; ++i) bit(((v >> i) & 1u) != 0);
+  }
+  void byte(uint8_t b) {  // byte-aligned
+    used_ = 0;
+    out_.push_back(static_cast<char>(b));
+  }
+
+ private:
+  std::string& out_;
+  int used_ = 0;
+};
+
+class BitReader {
+ public:
+  BitReader(const unsigned char* data, size_t bytes) : data_(data), bytes_(bytes) {}
+  bool bit(bool& b) {
+    if (at_ >= bytes_) return false;
+    b = ((data_[at_] >> used_) & 1u) != 0;
+    if (++used_ == 8) used_ = 0, ++at_;
+    return true;
+  }
+  bool bits(int count, uint64_t& v) {
+    v = 0;
+    for (int i = 0; i < count; ++i) {
+      bool b;
+      if (!bit(b)) return false;
+      v |= static_cast<uint64_t>(b) << i;
+    }
+    return true;
+  }
+  bool byte(uint8_t& b) {
+    if (used_ != 0) used_ = 0, ++at_;
+    if (at_ >= bytes_) return false;
+    b = data_[at_++];
+    return true;
+  }
+  bool varint(uint64_t& v) {
+    if (used_ != 0) used_ = 0, ++at_;
+    v = 0;
+    for (int shift = 0; shift < 64; shift += 7) {
+      if (at_ >= bytes_) return false;
+      const unsigned char c = data_[at_++];
+      v |= static_cast<uint64_t>(c & 0x7Fu) << shift;
+      if ((c & 0x80u) == 0) return true;
+    }
+    return false;
+  }
+
+ private:
+  const unsigned char* data_;
+  size_t bytes_, at_ = 0;
+  int used_ = 0;
+};
+
+void put_varint(std::string& out, uint64_t v) {
+  while (v >= 0x80) out.push_back(static_cast<char>((v & 0x7F) | 0x80)), v >>= 7;
+  out.push_back(static_cast<char>(v));
+}
+
+// The Rice parameter that codes the block's values in the fewest bits.
+int best_parameter(const uint64_t* z, size_t n) {
+  int best = 0;
+  uint64_t best_bits = std::numeric_limits<uint64_t>::max();
+  for (int p = 0; p <= kMaxRiceParameter; ++p) {
+    uint64_t total = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const uint64_t quotient = z[i] >> p;
+      total += quotient >= static_cast<uint64_t>(kRiceEscape) ? kRiceEscape + 64 : quotient + 1 + static_cast<uint64_t>(p);
+    }
+    if (total < best_bits) best_bits = total, best = p;
+  }
+  return best;
+}
+
+void put_rice(BitWriter& w, uint64_t z, int p) {
+  const uint64_t quotient = z >> p;
+  if (quotient >= static_cast<uint64_t>(kRiceEscape)) {
+    for (int i = 0; i < kRiceEscape; ++i) w.bit(true);
+    w.bits(z, 64);
+    return;
+  }
+  for (uint64_t i = 0; i < quotient; ++i) w.bit(true);
+  w.bit(false);
+  w.bits(z, p);
+}
+
+bool get_rice(BitReader& r, int p, uint64_t& z) {
+  uint64_t quotient = 0;
+  for (;;) {
+    bool b;
+    if (!r.bit(b)) return false;
+    if (!b) break;
+    if (++quotient == static_cast<uint64_t>(kRiceEscape)) return r.bits(64, z);
+  }
+  uint64_t low;
+  if (!r.bits(p, low)) return false;
+  z = (quotient << p) | low;
+  return true;
+}
+
+// The quantum the samples are whole multiples of (0 when there is no step): the smallest step
+// between two distinct values among the 1024 smallest in magnitude (where float32 holds a
+// converter's levels finely), made a whole fraction of the largest of those, then fitted by least
+// squares to every sample (so that even samples of 2^20 quanta and more decode to themselves).
+double estimate_quantum(const std::vector<float>& samples) {
+  std::vector<float> small(samples);
+  std::sort(small.begin(), small.end(), [](float a, float b) { return std::fabs(a) < std::fabs(b); });
+  small.resize(std::min<size_t>(small.size(), 1024));
+  std::sort(small.begin(), small.end());
+  small.erase(std::unique(small.begin(), small.end()), small.end());
+  double step = 0;
+  for (size_t i = 1; i < small.size(); ++i) {
+    const double d = static_cast<double>(small[i]) - static_cast<double>(small[i - 1]);
+    if (d > 0 && (step == 0 || d < step)) step = d;
+  }
+  const double top = std::max(std::fabs(static_cast<double>(small.front())), std::fabs(static_cast<double>(small.back())));
+  if (step == 0) {  // one small value: the largest sample's magnitude, if all are its multiples
+    double largest = 0;
+    for (float x : samples) largest = std::max(largest, std::fabs(static_cast<double>(x)));
+    return top > 0 ? top : (largest > 0 ? largest : 1.0);  // all zero: any step will do
+  }
+  const double first = top / std::max(1.0, std::round(top / step));
+  double xk = 0, kk = 0;
+  for (float x : samples) {
+    const double k = std::round(static_cast<double>(x) / first);
+    xk += static_cast<double>(x) * k, kk += k * k;
+  }
+  return kk > 0 ? xk / kk : first;
+}
+
+}  // namespace
+
+bool is_coded_recording(const void* data, size_t bytes) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  return bytes >= 4 && p[0] == (kRecordingCodecMagic & 0xFF) && p[1] == ((kRecordingCodecMagic >> 8) & 0xFF) &&
+         p[2] == ((kRecordingCodecMagic >> 16) & 0xFF) && p[3] == (kRecordingCodecMagic >> 24);
+}
+
+size_t coded_recording_samples(const void* data, size_t bytes) {
+  if (!is_coded_recording(data, bytes) || bytes < kCodecHeaderBytes) return 0;
+  const auto* p = static_cast<const unsigned char*>(data) + 5;
+  return static_cast<size_t>(p[0]) | static_cast<size_t>(p[1]) << 8 | static_cast<size_t>(p[2]) << 16 |
+         static_cast<size_t>(p[3]) << 24;
+}
+
+std::string encode_recording(const std::vector<float>& samples) {
+  std::string raw(4 * samples.size(), '\0');
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const uint32_t b = float_bits(samples[i]);
+    for (int byte = 0; byte < 4; ++byte) raw[4 * i + byte] = static_cast<char>((b >> (8 * byte)) & 0xFF);
+  }
+  const size_t n = samples.size();
+  if (n < 3 || n > std::numeric_limits<uint32_t>::max()) return raw;
+  const double q = estimate_quantum(samples);
+  if (!(q > 0) || !std::isfinite(q)) return raw;
+  // k_i, and the float32 steps (ulps) between the sample and k_i × q: nearly always 0 when q is
+  // the converter's step, so they cost about a bit a sample.
+  std::vector<int64_t> k(n);
+  std::vector<uint64_t> fix(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double quanta = std::round(static_cast<double>(samples[i]) / q);
+    if (!(std::fabs(quanta) <= static_cast<double>(kMaxQuantaMagnitude))) return raw;
+    k[i] = static_cast<int64_t>(quanta);
+    const float decoded = sample_of(k[i], q);
+    if (!std::isfinite(decoded)) return raw;
+    fix[i] = zigzag(static_cast<int64_t>(static_cast<int32_t>(float_bits(samples[i]))) -
+                    static_cast<int64_t>(static_cast<int32_t>(float_bits(decoded))));
+  }
+  std::string out(kCodecHeaderBytes, '\0');
+  const uint32_t magic = kRecordingCodecMagic, count = static_cast<uint32_t>(n);
+  std::memcpy(out.data(), &magic, 4);  // the layout is little-endian; this host is too (below)
+  out[4] = static_cast<char>(kCodecQuantized);
+  std::memcpy(out.data() + 5, &count, 4);
+  std::memcpy(out.data() + 9, &q, 8);
+  if constexpr (std::endian::native == std::endian::big) return raw;
+  put_varint(out, zigzag(k[0])), put_varint(out, zigzag(k[1]));
+  put_varint(out, fix[0]), put_varint(out, fix[1]);
+  std::vector<uint64_t> r(n);
+  for (size_t i = 2; i < n; ++i) r[i] = zigzag(k[i] - 2 * k[i - 1] + k[i - 2]);
+  BitWriter w(out);
+  for (size_t b = 2; b < n; b += kCodecBlock) {
+    const size_t m = std::min(kCodecBlock, n - b);
+    const int pr = best_parameter(r.data() + b, m), pf = best_parameter(fix.data() + b, m);
+    w.byte(static_cast<uint8_t>(pr)), w.byte(static_cast<uint8_t>(pf));
+    for (size_t i = b; i < b + m; ++i) put_rice(w, r[i], pr);
+    for (size_t i = b; i < b + m; ++i) put_rice(w, fix[i], pf);
+    if (out.size() >= raw.size()) return raw;
+  }
+  return out;
+}
+
+Status decode_recording(const void* data, size_t bytes, size_t max_samples, std::vector<float>& out) {
+  out.clear();
+  const auto* p = static_cast<const unsigned char*>(data);
+  if (!is_coded_recording(data, bytes)) return Status::Error("not a coded recording (no codec magic)");
+  if (bytes < kCodecHeaderBytes) {
+    return Status::Error("coded recording of " + std::to_string(bytes) + " bytes is shorter than its header (" +
+                         std::to_string(kCodecHeaderBytes) + ")");
+  }
+  if constexpr (std::endian::native == std::endian::big) return Status::Error("coded recordings need a little-endian host");
+  if (p[4] != kCodecQuantized) return Status::Error("unknown recording codec " + std::to_string(p[4]));
+  uint32_t n;
+  double q;
+  std::memcpy(&n, p + 5, 4);
+  std::memcpy(&q, p + 9, 8);
+  if (n < 3 || n > max_samples) {
+    return Status::Error("coded recording of " + std::to_string(n) + " samples: must hold 3 to " +
+                         std::to_string(max_samples));
+  }
+  if (!(q > 0) || !std::isfinite(q)) return Status::Error("coded recording's quantum is not a finite number > 0");
+  BitReader reader(p + kCodecHeaderBytes, bytes - kCodecHeaderBytes);
+  const auto corrupt = [&](size_t i) {
+    out.clear();
+    return Status::Error("coded recording is corrupt at sample " + std::to_string(i));
+  };
+  std::vector<int64_t> k(n);
+  uint64_t z[4];
+  for (uint64_t& v : z) {
+    if (!reader.varint(v)) return corrupt(0);
+  }
+  k[0] = unzigzag(z[0]), k[1] = unzigzag(z[1]);
+  out.resize(n);
+  const auto sample = [&](size_t i, uint64_t fix) {
+    if (std::llabs(k[i]) > kMaxQuantaMagnitude) return false;
+    const int64_t bits = static_cast<int64_t>(static_cast<int32_t>(float_bits(sample_of(k[i], q)))) + unzigzag(fix);
+    if (bits < std::numeric_limits<int32_t>::min() || bits > std::numeric_limits<int32_t>::max()) return false;
+    out[i] = std::bit_cast<float>(static_cast<uint32_t>(static_cast<int32_t>(bits)));
+    return std::isfinite(out[i]);
+  };
+  if (!sample(0, z[2]) || !sample(1, z[3])) return corrupt(0);
+  std::vector<uint64_t> fix(kCodecBlock);
+  for (size_t b = 2; b < n; b += kCodecBlock) {
+    const size_t m = std::min(kCodecBlock, static_cast<size_t>(n) - b);
+    uint8_t pr, pf;
+    if (!reader.byte(pr) || !reader.byte(pf) || pr > kMaxRiceParameter || pf > kMaxRiceParameter) return corrupt(b);
+    for (size_t i = b; i < b + m; ++i) {
+      uint64_t zr;
+      if (!get_rice(reader, pr, zr)) return corrupt(i);
+      const int64_t r = unzigzag(zr);
+      // k_i = 2 k_(i-1) - k_(i-2) + r_i, with every term bounded so that nothing overflows.
+      if (std::llabs(r) > 4 * kMaxQuantaMagnitude) return corrupt(i);
+      k[i] = 2 * k[i - 1] - k[i - 2] + r;
+      if (std::llabs(k[i]) > kMaxQuantaMagnitude) return corrupt(i);
+    }
+    for (size_t i = b; i < b + m; ++i) {
+      if (!get_rice(reader, pf, fix[i - b]) || !sample(i, fix[i - b])) return corrupt(i);
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace railcm

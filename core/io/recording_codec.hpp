@@ -1,0 +1,55 @@
+// A lossless compressed form of a float32 recording whose samples are whole multiples of one
+// quantum: what a logger's 16- or 24-bit converter gives once scaled to m/s². Real recordings are
+// such; a recording that is not is kept as it is (raw float32).
+//
+// Layout, little-endian:
+//   bytes 0-3   magic: the float32 NaN 0x7FC05243 (bytes 43 52 C0 7F). A raw recording holds
+//               finite samples only, so no raw recording starts with it.
+//   byte  4     codec: 1 (quantized samples, second differences Rice-coded)
+//   bytes 5-8   the number of samples n (uint32)
+//   bytes 9-16  the quantum q (float64, finite, > 0)
+//   then        k_0 and k_1 (sample i is the float32 nearest to k_i × q) as zigzag LEB128
+//               varints; then the second differences r_i = k_i − 2 k_(i−1) + k_(i−2), i >= 2, in
+//               blocks of kCodecBlock: a byte p <= kMaxRiceParameter, then each zigzag(r_i) as its
+//               quotient z >> p in unary (ones ended by a zero) and its p low bits; a quotient
+//               of kRiceEscape or more is written as kRiceEscape ones and z in 64 bits. Bits are
+//               packed from the least significant bit of each byte; the last byte is padded
+//               with zeros.
+// The decoder trusts nothing: every count, length, parameter and value is checked, and a
+// recording decodes to at most the sample limit it is given.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/status.hpp"
+
+namespace railcm {
+
+inline constexpr uint32_t kRecordingCodecMagic = 0x7FC05243u;
+inline constexpr uint8_t kCodecQuantized = 1;
+inline constexpr size_t kCodecHeaderBytes = 17;
+inline constexpr size_t kCodecBlock = 256;
+inline constexpr int kMaxRiceParameter = 40;
+inline constexpr int kRiceEscape = 48;
+// |k| above this is not coded (a sample at 2^40 quanta is beyond any converter).
+inline constexpr int64_t kMaxQuantaMagnitude = int64_t{1} << 40;
+
+// Whether the bytes start with the codec's magic (then they are to be decoded, not read as
+// float32 samples).
+bool is_coded_recording(const void* data, size_t bytes);
+
+// The sample count a coded recording's header states (0 when the header is incomplete).
+size_t coded_recording_samples(const void* data, size_t bytes);
+
+// The recording coded when its samples are whole multiples of one quantum and the coded form is
+// smaller; otherwise its raw float32 bytes (little-endian). Finite samples only.
+std::string encode_recording(const std::vector<float>& samples);
+
+// The samples of a coded recording. Fails, saying why, on anything malformed or on more than
+// max_samples samples.
+Status decode_recording(const void* data, size_t bytes, size_t max_samples, std::vector<float>& out);
+
+}  // namespace railcm
