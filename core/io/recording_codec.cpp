@@ -93,7 +93,9 @@ int best_parameter(const uint64_t* z, size_t n) {
     uint64_t total = 0;
     for (size_t i = 0; i < n; ++i) {
       const uint64_t quotient = z[i] >> p;
-      total += quotient >= static_cast<uint64_t>(kRiceEscape) ? kRiceEscape + 64 : quotient + 1 + static_cast<uint64_t>(p);
+      total += quotient >= static_cast<uint64_t>(kRiceEscape)
+                   ? kRiceEscape + kEscapeLengthBits + static_cast<uint64_t>(std::bit_width(z[i]))
+                   : quotient + 1 + static_cast<uint64_t>(p);
     }
     if (total < best_bits) best_bits = total, best = p;
   }
@@ -104,7 +106,9 @@ void put_rice(BitWriter& w, uint64_t z, int p) {
   const uint64_t quotient = z >> p;
   if (quotient >= static_cast<uint64_t>(kRiceEscape)) {
     for (int i = 0; i < kRiceEscape; ++i) w.bit(true);
-    w.bits(z, 64);
+    const int length = std::bit_width(z);
+    w.bits(static_cast<uint64_t>(length), kEscapeLengthBits);
+    w.bits(z, length);
     return;
   }
   for (uint64_t i = 0; i < quotient; ++i) w.bit(true);
@@ -118,7 +122,10 @@ bool get_rice(BitReader& r, int p, uint64_t& z) {
     bool b;
     if (!r.bit(b)) return false;
     if (!b) break;
-    if (++quotient == static_cast<uint64_t>(kRiceEscape)) return r.bits(64, z);
+    if (++quotient == static_cast<uint64_t>(kRiceEscape)) {
+      uint64_t length;
+      return r.bits(kEscapeLengthBits, length) && length <= 64 && r.bits(static_cast<int>(length), z);
+    }
   }
   uint64_t low;
   if (!r.bits(p, low)) return false;
@@ -127,15 +134,18 @@ bool get_rice(BitReader& r, int p, uint64_t& z) {
 }
 
 // The quantum the samples are whole multiples of (0 when there is no step): the smallest step
-// between two distinct values among the 1024 smallest in magnitude (where float32 holds a
-// converter's levels finely), made a whole fraction of the largest of those, then fitted by least
-// squares to every sample (so that even samples of 2^20 quanta and more decode to themselves).
+// between two of the 64 distinct values smallest in magnitude (near zero, where float32 holds a
+// converter's levels to a fraction of a step: between large levels its rounding shortens steps),
+// made a whole fraction of the largest of those, then fitted by least squares to every sample (so
+// that samples of 2^15 quanta and more decode to themselves).
 double estimate_quantum(const std::vector<float>& samples) {
   std::vector<float> small(samples);
-  std::sort(small.begin(), small.end(), [](float a, float b) { return std::fabs(a) < std::fabs(b); });
-  small.resize(std::min<size_t>(small.size(), 1024));
+  for (float& x : small) x = x == 0.0f ? 0.0f : x;  // -0 and 0 are one level
   std::sort(small.begin(), small.end());
   small.erase(std::unique(small.begin(), small.end()), small.end());
+  std::sort(small.begin(), small.end(), [](float a, float b) { return std::fabs(a) < std::fabs(b); });
+  small.resize(std::min<size_t>(small.size(), 64));
+  std::sort(small.begin(), small.end());
   double step = 0;
   for (size_t i = 1; i < small.size(); ++i) {
     const double d = static_cast<double>(small[i]) - static_cast<double>(small[i - 1]);
@@ -153,7 +163,20 @@ double estimate_quantum(const std::vector<float>& samples) {
     const double k = std::round(static_cast<double>(x) / first);
     xk += static_cast<double>(x) * k, kk += k * k;
   }
-  return kk > 0 ? xk / kk : first;
+  if (!(kk > 0)) return first;
+  // Every sample decodes to itself for a quantum within [(x - h) / k, (x + h) / k], h half its
+  // float32 spacing: the middle of those intervals' intersection, when they meet.
+  const double fitted = xk / kk;
+  double lo = 0, hi = std::numeric_limits<double>::infinity();
+  for (float x : samples) {
+    const double k = std::round(static_cast<double>(x) / fitted);
+    if (k == 0) continue;
+    const double h = 0.5 * (static_cast<double>(std::nextafter(std::fabs(x), std::numeric_limits<float>::infinity())) -
+                            std::fabs(static_cast<double>(x)));
+    const double a = (static_cast<double>(x) - h) / k, b = (static_cast<double>(x) + h) / k;
+    lo = std::max(lo, std::min(a, b)), hi = std::min(hi, std::max(a, b));
+  }
+  return lo <= hi ? 0.5 * (lo + hi) : fitted;
 }
 
 }  // namespace
@@ -201,17 +224,22 @@ std::string encode_recording(const std::vector<float>& samples) {
   std::memcpy(out.data() + 5, &count, 4);
   std::memcpy(out.data() + 9, &q, 8);
   if constexpr (std::endian::native == std::endian::big) return raw;
-  put_varint(out, zigzag(k[0])), put_varint(out, zigzag(k[1]));
-  put_varint(out, fix[0]), put_varint(out, fix[1]);
-  std::vector<uint64_t> r(n);
-  for (size_t i = 2; i < n; ++i) r[i] = zigzag(k[i] - 2 * k[i - 1] + k[i - 2]);
+  put_varint(out, zigzag(k[0])), put_varint(out, fix[0]);
+  std::vector<uint64_t> d(n);
+  for (size_t i = 1; i < n; ++i) d[i] = zigzag(k[i] - k[i - 1]);
   BitWriter w(out);
-  for (size_t b = 2; b < n; b += kCodecBlock) {
+  for (size_t b = 1; b < n; b += kCodecBlock) {
     const size_t m = std::min(kCodecBlock, n - b);
-    const int pr = best_parameter(r.data() + b, m), pf = best_parameter(fix.data() + b, m);
-    w.byte(static_cast<uint8_t>(pr)), w.byte(static_cast<uint8_t>(pf));
-    for (size_t i = b; i < b + m; ++i) put_rice(w, r[i], pr);
-    for (size_t i = b; i < b + m; ++i) put_rice(w, fix[i], pf);
+    const int pd = best_parameter(d.data() + b, m);
+    const bool fixes = std::any_of(fix.begin() + static_cast<std::ptrdiff_t>(b),
+                                   fix.begin() + static_cast<std::ptrdiff_t>(b + m), [](uint64_t f) { return f != 0; });
+    w.bits(static_cast<uint64_t>(pd), kParameterBits), w.bit(fixes);
+    for (size_t i = b; i < b + m; ++i) put_rice(w, d[i], pd);
+    if (fixes) {
+      const int pf = best_parameter(fix.data() + b, m);
+      w.bits(static_cast<uint64_t>(pf), kParameterBits);
+      for (size_t i = b; i < b + m; ++i) put_rice(w, fix[i], pf);
+    }
     if (out.size() >= raw.size()) return raw;
   }
   return out;
@@ -242,11 +270,9 @@ Status decode_recording(const void* data, size_t bytes, size_t max_samples, std:
     return Status::Error("coded recording is corrupt at sample " + std::to_string(i));
   };
   std::vector<int64_t> k(n);
-  uint64_t z[4];
-  for (uint64_t& v : z) {
-    if (!reader.varint(v)) return corrupt(0);
-  }
-  k[0] = unzigzag(z[0]), k[1] = unzigzag(z[1]);
+  uint64_t z0, f0;
+  if (!reader.varint(z0) || !reader.varint(f0)) return corrupt(0);
+  k[0] = unzigzag(z0);
   out.resize(n);
   const auto sample = [&](size_t i, uint64_t fix) {
     if (std::llabs(k[i]) > kMaxQuantaMagnitude) return false;
@@ -255,23 +281,25 @@ Status decode_recording(const void* data, size_t bytes, size_t max_samples, std:
     out[i] = std::bit_cast<float>(static_cast<uint32_t>(static_cast<int32_t>(bits)));
     return std::isfinite(out[i]);
   };
-  if (!sample(0, z[2]) || !sample(1, z[3])) return corrupt(0);
-  std::vector<uint64_t> fix(kCodecBlock);
-  for (size_t b = 2; b < n; b += kCodecBlock) {
+  if (!sample(0, f0)) return corrupt(0);
+  for (size_t b = 1; b < n; b += kCodecBlock) {
     const size_t m = std::min(kCodecBlock, static_cast<size_t>(n) - b);
-    uint8_t pr, pf;
-    if (!reader.byte(pr) || !reader.byte(pf) || pr > kMaxRiceParameter || pf > kMaxRiceParameter) return corrupt(b);
+    uint64_t pd, pf = 0;
+    bool fixes;
+    if (!reader.bits(kParameterBits, pd) || pd > kMaxRiceParameter || !reader.bit(fixes)) return corrupt(b);
     for (size_t i = b; i < b + m; ++i) {
-      uint64_t zr;
-      if (!get_rice(reader, pr, zr)) return corrupt(i);
-      const int64_t r = unzigzag(zr);
-      // k_i = 2 k_(i-1) - k_(i-2) + r_i, with every term bounded so that nothing overflows.
-      if (std::llabs(r) > 4 * kMaxQuantaMagnitude) return corrupt(i);
-      k[i] = 2 * k[i - 1] - k[i - 2] + r;
-      if (std::llabs(k[i]) > kMaxQuantaMagnitude) return corrupt(i);
+      uint64_t zd;
+      if (!get_rice(reader, static_cast<int>(pd), zd)) return corrupt(i);
+      // k_i = k_(i-1) + d_i, every term bounded so that nothing overflows.
+      const int64_t step = unzigzag(zd);
+      if (std::llabs(step) > 2 * kMaxQuantaMagnitude) return corrupt(i);
+      k[i] = k[i - 1] + step;
     }
+    if (fixes && (!reader.bits(kParameterBits, pf) || pf > kMaxRiceParameter)) return corrupt(b);
     for (size_t i = b; i < b + m; ++i) {
-      if (!get_rice(reader, pf, fix[i - b]) || !sample(i, fix[i - b])) return corrupt(i);
+      uint64_t fix = 0;
+      if (fixes && !get_rice(reader, static_cast<int>(pf), fix)) return corrupt(i);
+      if (!sample(i, fix)) return corrupt(i);
     }
   }
   return Status::Ok();

@@ -5,16 +5,20 @@
 // Layout, little-endian:
 //   bytes 0-3   magic: the float32 NaN 0x7FC05243 (bytes 43 52 C0 7F). A raw recording holds
 //               finite samples only, so no raw recording starts with it.
-//   byte  4     codec: 1 (quantized samples, second differences Rice-coded)
+//   byte  4     codec: 1 (quantized samples, differences Rice-coded)
 //   bytes 5-8   the number of samples n (uint32)
 //   bytes 9-16  the quantum q (float64, finite, > 0)
-//   then        k_0 and k_1 (sample i is the float32 nearest to k_i × q) as zigzag LEB128
-//               varints; then the second differences r_i = k_i − 2 k_(i−1) + k_(i−2), i >= 2, in
-//               blocks of kCodecBlock: a byte p <= kMaxRiceParameter, then each zigzag(r_i) as its
-//               quotient z >> p in unary (ones ended by a zero) and its p low bits; a quotient
-//               of kRiceEscape or more is written as kRiceEscape ones and z in 64 bits. Bits are
-//               packed from the least significant bit of each byte; the last byte is padded
-//               with zeros.
+//   then        k_0 (sample i is the float32 nearest to k_i × q, plus c_i float32 steps) and c_0,
+//               as zigzag LEB128 varints; then, from sample 1 on, blocks of kCodecBlock samples:
+//               a Rice parameter p (kParameterBits bits, at most kMaxRiceParameter), a bit that
+//               says whether the block has corrections, the differences zigzag(k_i − k_(i−1))
+//               each as its quotient z >> p in unary (ones ended by a zero) and its p low bits,
+//               then, when flagged, a parameter and the block's zigzag(c_i) coded alike. A
+//               quotient of kRiceEscape or more is written as kRiceEscape ones, z's bit length
+//               in kEscapeLengthBits bits and z in that many bits.
+//               Bits are packed from the least significant bit of each byte; the last byte is
+//               padded with zeros. The corrections are what keeps any recording exact: they are
+//               0 for a converter's samples once q is its step.
 // The decoder trusts nothing: every count, length, parameter and value is checked, and a
 // recording decodes to at most the sample limit it is given.
 #pragma once
@@ -31,9 +35,11 @@ namespace railcm {
 inline constexpr uint32_t kRecordingCodecMagic = 0x7FC05243u;
 inline constexpr uint8_t kCodecQuantized = 1;
 inline constexpr size_t kCodecHeaderBytes = 17;
-inline constexpr size_t kCodecBlock = 256;
+inline constexpr size_t kCodecBlock = 32;
+inline constexpr int kParameterBits = 6;
 inline constexpr int kMaxRiceParameter = 40;
-inline constexpr int kRiceEscape = 48;
+inline constexpr int kRiceEscape = 16;
+inline constexpr int kEscapeLengthBits = 7;
 // |k| above this is not coded (a sample at 2^40 quanta is beyond any converter).
 inline constexpr int64_t kMaxQuantaMagnitude = int64_t{1} << 40;
 

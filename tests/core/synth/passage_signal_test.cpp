@@ -264,6 +264,14 @@ TEST(PassageSignal, ClippingAtTheSensorRange) {
   spec.range_g = 1.01 * peak / 9.80665;
   ASSERT_TRUE(synthesize(spec, clipped).ok());
   EXPECT_FALSE(clipped.clipped);
+  // Below the range, the recording is the unclipped one in the converter's steps.
+  const double step = 2 * spec.range_g * 9.80665 / std::ldexp(1.0, spec.converter_bits);
+  ASSERT_EQ(clipped.accel.size(), p.accel.size());
+  for (size_t i = 0; i < p.accel.size(); ++i) {
+    ASSERT_EQ(clipped.accel[i], static_cast<float>(std::round(static_cast<double>(p.accel[i]) / step) * step)) << i;
+  }
+  spec.converter_bits = 0;
+  ASSERT_TRUE(synthesize(spec, clipped).ok());
   EXPECT_EQ(clipped.accel, p.accel);
 }
 
