@@ -5,7 +5,9 @@ mapping) and compared with the database:
   - the ranking rows in the order and with the C_v of v_crossing_ranking;
   - per crossing, every daily point = v_crossing_daily's c_v_median, and its drawn position;
   - the baseline rule's opening level = threshold × the median of the comparable passages of
-    the baseline period, recomputed here with numpy from passage_metrics;
+    the baseline period, recomputed here with numpy from passage_metrics, drawn from the first
+    day whose rule window (7 days back from the day's end) lies after that period (the report
+    reads the levels from v_alert_levels);
   - the alert episodes = the alerts table (opening and closing instants, drawn extent);
   - the interventions = maintenance_log;
   - the passage figure: the acceleration trace = the stored BLOB (decoded with numpy) and the
@@ -159,22 +161,33 @@ class ReportTest(unittest.TestCase):
         self.assertGreater(total, 150)
 
     def test_baseline_threshold_is_the_rule_times_the_baseline_median(self):
-        threshold, baseline_days, min_passages = self.conn.execute(
-            "SELECT threshold, baseline_days, min_passages FROM alert_rules WHERE kind = 'baseline' AND metric = 'c_v'").fetchone()
+        threshold, baseline_days, min_passages, window_days = self.conn.execute(
+            "SELECT threshold, baseline_days, min_passages, window_days FROM alert_rules "
+            "WHERE kind = 'baseline' AND metric = 'c_v'").fetchone()
+        last_passage = self.conn.execute("SELECT max(t_start) FROM passages").fetchone()[0]
         checked = 0
         for crossing, first in self.conn.execute("SELECT crossing_id, min(t_start) FROM passages GROUP BY crossing_id").fetchall():
             lines = [e for e in self.find("line", "threshold") if e["_svg"] is self.trend_svg(crossing)]
             starts = [first] + [r[0] for r in self.conn.execute(
                 "SELECT t FROM maintenance_log WHERE crossing_id = ? ORDER BY t", (crossing,))]
+            days = [r[0] for r in self.conn.execute("SELECT time FROM v_crossing_daily WHERE crossing_id = ? ORDER BY time",
+                                                    (crossing,))]
             expected = []
-            for start in starts:
+            for k, start in enumerate(starts):
+                # The days whose evaluation instant (the day's end; the last passage for the last
+                # day) falls in this period and whose window starts after its baseline period.
+                end = starts[k + 1] if k + 1 < len(starts) else float("inf")
+                compared = [d for d in days if start <= min(d + 86400, last_passage) < end
+                            and min(d + 86400, last_passage) - window_days * 86400 >= start + baseline_days * 86400]
+                if not compared:
+                    continue
                 values = np.array([r[0] for r in self.conn.execute(
                     "SELECT m.c_v FROM passages AS p JOIN passage_metrics AS m USING (passage_id) JOIN crossings AS c "
                     "USING (crossing_id) WHERE p.crossing_id = ? AND p.t_start > ? AND p.t_start <= ? AND m.saturated = 0 "
                     "AND m.train_type = 'X2' AND m.c_v IS NOT NULL AND abs(m.speed / c.line_speed - 1) <= 0.05",
                     (crossing, start, start + baseline_days * 86400))])
                 if len(values) >= min_passages:
-                    expected.append((start + baseline_days * 86400, threshold * float(np.median(values))))
+                    expected.append((compared[0], threshold * float(np.median(values))))
             self.assertEqual(len(lines), len(expected), crossing)
             f, t_of, v_of = axis(self.trend_svg(crossing))
             for e, (t_from, level) in zip(lines, expected):
