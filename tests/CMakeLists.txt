@@ -15,6 +15,7 @@ set(RAILCM_TEST_COST_py.test_geo 20)
 set(RAILCM_TEST_COST_py.test_geo_fuzz 20)
 set(RAILCM_TEST_COST_py.test_mbs_fuzz 30)  # under ASan
 set(RAILCM_TEST_COST_py.test_indicator_correlation 70)  # Release only (skipped under ASan)
+set(RAILCM_TEST_COST_py.test_grafana 30)  # a demo database; Release only (skipped under ASan)
 
 # One GoogleTest binary per core module: tests/core/<module>/*.cpp -> railcm_<module>_tests.
 file(GLOB module_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/core/*)
