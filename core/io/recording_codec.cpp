@@ -38,36 +38,63 @@ class BitWriter {
   int used_ = 0;
 };
 
+// Reads the bit stream a word at a time (the layout is little-endian, as is this host: the codec
+// refuses to work on any other).
 class BitReader {
  public:
   BitReader(const unsigned char* data, size_t bytes) : data_(data), bytes_(bytes) {}
   bool bit(bool& b) {
-    if (at_ >= bytes_) return false;
-    b = ((data_[at_] >> used_) & 1u) != 0;
-    if (++used_ == 8) used_ = 0, ++at_;
+    uint64_t v;
+    if (!bits(1, v)) return false;
+    b = v != 0;
     return true;
   }
-  bool bits(int count, uint64_t& v) {
-    v = 0;
-    for (int i = 0; i < count; ++i) {
-      bool b;
-      if (!bit(b)) return false;
-      v |= static_cast<uint64_t>(b) << i;
+  bool bits(int count, uint64_t& v) {  // count <= 64
+    if (pos_ + static_cast<size_t>(count) > 8 * bytes_) return false;
+    if (count > kWord) {
+      uint64_t low = 0, high = 0;
+      bits(32, low), bits(count - 32, high);
+      v = low | high << 32;
+      return true;
     }
+    v = count == 0 ? 0 : peek() & (~uint64_t{0} >> (64 - count));
+    pos_ += static_cast<size_t>(count);
     return true;
+  }
+  // Ones up to and with the zero that ends them, or exactly `limit` ones when there are as many.
+  bool unary(uint64_t limit, uint64_t& ones) {
+    ones = 0;
+    for (;;) {
+      const size_t left = 8 * bytes_ - pos_;
+      if (left == 0) return false;
+      const int valid = static_cast<int>(std::min<size_t>(kWord, left));
+      const int run = std::min(std::countr_one(peek()), valid);
+      if (ones + static_cast<uint64_t>(run) >= limit) {
+        pos_ += static_cast<size_t>(limit - ones);
+        ones = limit;
+        return true;
+      }
+      ones += static_cast<uint64_t>(run);
+      pos_ += static_cast<size_t>(run);
+      if (run < valid) {
+        ++pos_;  // the zero
+        return true;
+      }
+    }
   }
   bool byte(uint8_t& b) {
-    if (used_ != 0) used_ = 0, ++at_;
-    if (at_ >= bytes_) return false;
-    b = data_[at_++];
+    align();
+    if (pos_ / 8 >= bytes_) return false;
+    b = data_[pos_ / 8];
+    pos_ += 8;
     return true;
   }
   bool varint(uint64_t& v) {
-    if (used_ != 0) used_ = 0, ++at_;
+    align();
     v = 0;
     for (int shift = 0; shift < 64; shift += 7) {
-      if (at_ >= bytes_) return false;
-      const unsigned char c = data_[at_++];
+      uint8_t c;
+      if (!byte(c)) return false;
       v |= static_cast<uint64_t>(c & 0x7Fu) << shift;
       if ((c & 0x80u) == 0) return true;
     }
@@ -75,9 +102,18 @@ class BitReader {
   }
 
  private:
+  static constexpr int kWord = 56;  // bits a peek() holds whatever the position within its byte
+  void align() { pos_ = (pos_ + 7) & ~size_t{7}; }
+  // The bits from pos_ on (zeros past the end).
+  uint64_t peek() const {
+    const size_t at = pos_ / 8;
+    uint64_t w = 0;
+    std::memcpy(&w, data_ + at, std::min<size_t>(8, bytes_ - at));
+    return w >> (pos_ % 8);
+  }
+
   const unsigned char* data_;
-  size_t bytes_, at_ = 0;
-  int used_ = 0;
+  size_t bytes_, pos_ = 0;
 };
 
 void put_varint(std::string& out, uint64_t v) {
@@ -117,15 +153,11 @@ void put_rice(BitWriter& w, uint64_t z, int p) {
 }
 
 bool get_rice(BitReader& r, int p, uint64_t& z) {
-  uint64_t quotient = 0;
-  for (;;) {
-    bool b;
-    if (!r.bit(b)) return false;
-    if (!b) break;
-    if (++quotient == static_cast<uint64_t>(kRiceEscape)) {
-      uint64_t length;
-      return r.bits(kEscapeLengthBits, length) && length <= 64 && r.bits(static_cast<int>(length), z);
-    }
+  uint64_t quotient;
+  if (!r.unary(static_cast<uint64_t>(kRiceEscape), quotient)) return false;
+  if (quotient == static_cast<uint64_t>(kRiceEscape)) {
+    uint64_t length;
+    return r.bits(kEscapeLengthBits, length) && length <= 64 && r.bits(static_cast<int>(length), z);
   }
   uint64_t low;
   if (!r.bits(p, low)) return false;
