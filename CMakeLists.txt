@@ -19,7 +19,7 @@ if(RAILCM_SANITIZE)
 endif()
 # -fno-semantic-interposition: no one replaces our functions at load time, so GCC may inline
 # and bind calls between them even in position-independent code (the extension's warm chain
-# about 2 % faster, the same bits: docs/benchmarks.md, twelfth session).
+# about 2 % faster, the same bits: docs/benchmarks.md).
 add_compile_options(-Wall -Wextra -fno-semantic-interposition)
 
 find_package(PkgConfig REQUIRED)

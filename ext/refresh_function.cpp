@@ -382,7 +382,7 @@ struct Batch {
 // again) once it exceeds the trim threshold, which starts at 128 KiB and rises, with the mmap
 // threshold, to twice the size of the largest mmapped block freed so far. Which blocks a refresh
 // happens to free first decided between 5,600 and 920,000 page faults on the year's 36,500
-// passages, 20.4 against 25.3 s (docs/benchmarks.md, thirteenth session). Freeing one block of a
+// passages, 20.4 against 25.3 s (docs/benchmarks.md). Freeing one block of a
 // passage's working set first raises both thresholds the way glibc's own dynamic rule does
 // (mallopt(3): "the threshold is adjusted upward to the size of the freed block"), before the
 // workers start; it changes nothing where they are already higher or fixed by the user.

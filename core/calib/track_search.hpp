@@ -73,18 +73,17 @@ struct OptimiserOptions {
   bool screening_broyden = false;
   int keep = 1;                  // void counts refined after the screening (lowest objectives)
   // More counts refined when their screening objective is within keep_ratio of the best (up to
-  // keep_max in all). Two since the seventh session: the screening's two LM steps from the start
-  // point rank close counts wrongly (the hidden truth's count came second at HO 22A, ratio 1.016,
-  // and VAD 131, 1.196; docs/calibration.md), and a second refined count costs VAD 102 35
-  // simulations.
+  // keep_max in all). Two, because the screening's two LM steps from the start point rank close
+  // counts wrongly (the hidden truth's count came second at HO 22A, ratio 1.016, and VAD 131,
+  // 1.196; docs/calibration.md), and a second refined count costs VAD 102 35 simulations.
   int keep_max = 2;
   double keep_ratio = 1.25;
   // Refinement of each kept count with the objective: its Jacobian once by forward differences,
   // then at most max_iterations trial steps, the Jacobian carried along by Broyden's rank-one
   // update (one evaluation a step); recomputed after two rejected trials in a row. A cap, not
-  // the usual stop: the tolerance below ends most branches first. Six (until the seventh
-  // session) stopped branches still descending far from the truth (SG 21B's two-void branch at
-  // 0.070 mm, the truth's count, whose objective at the truth is 0.048 mm).
+  // the usual stop: the tolerance below ends most branches first. Six stopped branches still
+  // descending far from the truth (SG 21B's two-void branch at 0.070 mm, the truth's count,
+  // whose objective at the truth is 0.048 mm).
   int max_iterations = 20;
   double difference_step = 0.04; // forward-difference step in unit coordinates
   double tolerance = 0.01;       // stop when no unit coordinate moves more than this
