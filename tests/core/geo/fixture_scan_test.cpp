@@ -133,8 +133,8 @@ TEST(FixtureScan, SevenCrossingsRankedAsInThePaper) {
   EXPECT_NEAR(difference["HO 22A"], 1e-3 * (ramp + corner_nose - corner_wing + wear), 2e-9);
 }
 
-// The smooth state of severity s, without the late stage (what the second and third sessions'
-// batter studies were added to).
+// The smooth state of severity s, without the late stage (what the batter studies below are
+// added to).
 geo::CrossingGeometry smooth_state(double severity) {
   geo::CrossingGeometry g = degraded_geometry(severity);
   g.nose_batter_depth = 0;
@@ -197,7 +197,7 @@ TEST(FixtureScan, LandingZoneBatterOnlyWhenAskedAndZeroAt500mm) {
   EXPECT_NEAR(d_with - d_without, batter, 1e-8);
 }
 
-// The batter over the worn panel's landing zone (third session, degraded_crossings.md): not in the
+// The batter over the worn panel's landing zone (degraded_crossings.md): not in the
 // fixtures either; its zone is the one written there (zero at 0.228 and 0.486 m, so the paper's
 // datum at 500 mm is unchanged), scaled by severity, and at 0.36 m the nose is lower by its
 // raised cosine.

@@ -107,7 +107,7 @@ void run(const std::string& id, double x_end, double rms_limit) {
 
 TEST(ScanPipeline, NominalMatchesTheGeneratorSurface) { run("NOMINAL", -1, 0.05e-3); }
 TEST(ScanPipeline, SeverelyDegradedMatchesTheGeneratorSurface) { run("VAD 131", -1, 0.05e-3); }
-// HO 22A's scan cut at 0.90 m (its extent until the fourth session), before the nose reaches the
+// HO 22A's scan cut at 0.90 m (an earlier extent of the fixture), before the nose reaches the
 // top of rail (1.160 m): behind
 // the tip only the wing rail is at ToR and the lowered nose top, itself nearly a plane, covers
 // much of the scan. A trimmed fit around a height quantile took a plane between the two (15 mrad
