@@ -28,10 +28,6 @@ class BitWriter {
   void bits(uint64_t v, int count) {
     for (int i = 0; i < count; ++i) bit(((v >> i) & 1u) != 0);
   }
-  void byte(uint8_t b) {  // byte-aligned
-    used_ = 0;
-    out_.push_back(static_cast<char>(b));
-  }
 
  private:
   std::string& out_;

@@ -135,7 +135,6 @@ struct Reading {
   std::vector<char> unsure;   // per axle: its pulse is displaced, its time not used
   std::vector<double> gaps;   // per neighbour pair of axles: the type's distance, m
   int spurious = 0, unsure_axles = 0;
-  double cost = kInf;
 };
 
 // The pulses of one band: times (s), and which ones are weak (below kWeakPulseShare of the median
@@ -239,7 +238,6 @@ bool best_reading(const std::vector<Slot>& slots, const Pulses& pulses, const Pr
   }
   std::reverse(axles.begin(), axles.end());
   out = Reading();
-  out.cost = best_cost;
   for (const Axle& a : axles) {
     out.times.push_back(t[a.peak]), out.slots.push_back(a.slot), out.unsure.push_back(a.unsure);
     out.unsure_axles += a.unsure;

@@ -110,7 +110,7 @@ TEST(RecordingCodec, TamperedBytesNeverCrashOrOverrun) {
     std::string bytes = coded;
     const int edits = 1 + static_cast<int>(rng() % 8);
     for (int e = 0; e < edits; ++e) {
-      const size_t at = kCodecHeaderBytes - 13 + rng() % (bytes.size() - 4);  // past the magic
+      const size_t at = 4 + rng() % (bytes.size() - 4);  // past the magic
       bytes[at] = static_cast<char>(rng());
     }
     if (rng() % 4 == 0) bytes.resize(rng() % bytes.size());
