@@ -5,7 +5,7 @@ matrix is in the test's output).
 
 Asserted: no passage with a speed off by more than 1 %; at least 99 % of the foreign trains
 'unknown'. The issue's target for catalogue trains (99 % recognised) is not met: on unclipped
-recordings 95.7 % here, 96.6-97.3 % on three seeds of 1000 passages (bench), about half of the
+recordings 95.7 % here, 96.4-97.4 % on three seeds of 1000 passages (bench), about half of the
 misses trains cut before or after their locomotive whose coaches are, scaled, freight wagons
 (ambiguous by their axles alone); on clipped recordings about 5 %. The test holds the unclipped
 share at 95 % or more so that it cannot fall unseen. The benchmarks are not built under the sanitizers: skipped there."""
