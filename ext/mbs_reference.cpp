@@ -11,7 +11,6 @@
 #include <string>
 #include <vector>
 
-#include "core/calib/parallel_for_each.hpp"
 #include "core/calib/params_text.hpp"
 #include "core/calib/window_summary.hpp"
 #include "core/format.hpp"
@@ -22,6 +21,7 @@
 #include "ext/functions.hpp"
 #include "ext/geo_store.hpp"
 #include "ext/mbs_jobs.hpp"
+#include "ext/simulation_runs.hpp"
 #include "ext/sql_exec.hpp"
 
 namespace railcm::ext {
@@ -191,62 +191,12 @@ Calibration chosen_calibration(const Call& call, sqlite3* db, const std::string&
   return c;
 }
 
-struct Run {
-  std::string wheel_id;
-  std::string parameter_set;
-  long long calibration_id = 0;
-  sim::SimParams params;
-  sim::SimExcitation excitation;
-  std::string excitation_kind;
-  double dip_angle = NAN, transition = NAN;
-  std::string hash, params_json;
-  // Outcome (written by the worker).
-  sim::SimSummary summary;
-  int unconverged_steps = 0;
-  double seconds = 0;
-  std::string error;
-};
-
-// The wheel's excitation: its trajectory over the crossing's latest stored scan (ext/geo_store,
-// 'geometry'); without a stored scan (or wheel), the parametric dip of the params stands in
-// for every wheel ('parametric'), unless the options ask for 'geometry'.
 }  // namespace
 
 bool crossing_has_geometry(const Call& call, sqlite3* db, const std::string& crossing_id) {
   long long scan_date = 0;
   return table_exists(call, db, "crossing_scans") && latest_scan_date(db, crossing_id, scan_date).ok();
 }
-
-namespace {
-
-void make_excitation(const Call& call, sqlite3* db, const std::string& crossing_id, const ReferenceOptions& o,
-                     bool geometry, Run& run) {
-  if (o.excitation == "geometry" || (o.excitation == "auto" && geometry)) {
-    double dip = NAN, transition = NAN;
-    const Status s = crossing_excitation(db, crossing_id, run.wheel_id, run.params.move, run.params, run.excitation,
-                                         &dip, &transition);
-    if (!s.ok()) call.fail("excitation of wheel '" + run.wheel_id + "' at '" + crossing_id + "': " + s.message());
-    run.excitation_kind = "geometry";
-    run.dip_angle = dip;
-    run.transition = transition;
-    run.params.dip_position = transition;  // where the voids centre by default (the transition)
-    return;
-  }
-  call.check(sim::make_dip_excitation(run.params, run.excitation));
-  run.excitation_kind = "parametric";
-  run.dip_angle = run.params.dip_angle;
-  run.transition = run.params.dip_position;
-}
-
-void bind_or_null(sqlite3_stmt* s, int i, double v) {
-  if (std::isfinite(v)) {
-    sqlite3_bind_double(s, i, v);
-  } else {
-    sqlite3_bind_null(s, i);
-  }
-}
-
-}  // namespace
 
 std::string run_reference(const Call& call, sqlite3* db, const std::string& crossing_id, std::string_view options_text,
                           long long request_id) {
@@ -285,18 +235,15 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
 
   // Every run's inputs, then which of them are already stored with the same hash and code.
   const std::string code = reference_code_version();
-  std::vector<Run> runs;
+  std::vector<SimulationRun> runs;
   const bool geometry = crossing_has_geometry(call, db, crossing_id);
   for (const auto& [set_name, params] : sets) {
     for (const std::string& wheel : wheels) {
-      Run run;
+      SimulationRun run;
       run.wheel_id = wheel;
-      run.parameter_set = set_name;
-      run.calibration_id = set_name == "calibrated" ? calibration.id : 0;
+      run.label = set_name;
       run.params = params;
-      make_excitation(call, db, crossing_id, o, geometry, run);
-      run.params_json = calib::params_json(run.params, true);
-      run.hash = calib::run_input_hash(run.params, run.excitation, wheel);
+      prepare_run(call, db, crossing_id, o.excitation, geometry, run);
       runs.push_back(std::move(run));
     }
   }
@@ -310,7 +257,7 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
         stored.reset();
         sqlite3_bind_text(stored.get(), 1, crossing_id.c_str(), -1, SQLITE_TRANSIENT);
         sqlite3_bind_text(stored.get(), 2, runs[k].wheel_id.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(stored.get(), 3, runs[k].parameter_set.c_str(), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(stored.get(), 3, runs[k].label.c_str(), -1, SQLITE_TRANSIENT);
         sqlite3_bind_text(stored.get(), 4, runs[k].hash.c_str(), -1, SQLITE_TRANSIENT);
         sqlite3_bind_text(stored.get(), 5, code.c_str(), -1, SQLITE_TRANSIENT);
         if (stored.step()) continue;
@@ -331,38 +278,13 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
                   "q_max, peak_u, peak_v, peak_a, c_u, c_v, c_a, dip_angle, transition, excitation, run_seconds, steps, "
                   "dofs, unconverged_steps, code_version, input_hash, params_json, computed_at) VALUES (?1, ?2, ?3, ?4, "
                   "?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24)");
-  long long computed = 0, failed = 0;
-  std::string first_error;
-  // An interrupt seen by the poll (on this thread, every 50 ms at most) sets the token, which
-  // ends the running simulations within a time step; a run stopped so is not written.
-  StopToken stop;
-  auto work = [&](size_t i) {
-    Run& run = runs[todo[i]];
-    const Status s = calib::status_catching([&] {
-      sim::SimResult result;
-      Status simulated = sim::simulate(run.params, run.excitation, result, &stop);
-      if (simulated.ok()) simulated = calib::window_summary(run.params, result, calib::kWindowHalfLength, run.summary);
-      run.unconverged_steps = result.unconverged_steps;
-      run.seconds = result.seconds;
-      return simulated;
-    });
-    if (!s.ok()) run.error = s.message();
-  };
-  auto finished = [&](size_t i) {
-    const Run& run = runs[todo[i]];
-    if (stop.stop_requested()) return;  // an unfinished run (its error is "interrupted")
-    if (!run.error.empty()) {
-      ++failed;
-      if (first_error.empty()) first_error = run.wheel_id + " (" + run.parameter_set + "): " + run.error;
-      return;
-    }
-    Transaction txn(call, db);
+  auto write_run = [&](const SimulationRun& run) {
     sqlite3_stmt* w = write.get();
     write.reset();
     sqlite3_bind_text(w, 1, crossing_id.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_text(w, 2, run.wheel_id.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(w, 3, run.parameter_set.c_str(), -1, SQLITE_TRANSIENT);
-    if (run.calibration_id > 0) sqlite3_bind_int64(w, 4, run.calibration_id);
+    sqlite3_bind_text(w, 3, run.label.c_str(), -1, SQLITE_TRANSIENT);
+    if (run.label == "calibrated") sqlite3_bind_int64(w, 4, calibration.id);
     sqlite3_bind_double(w, 5, run.params.speed);
     sqlite3_bind_text(w, 6, run.params.move.c_str(), -1, SQLITE_TRANSIENT);
     const sim::SimSummary& s = run.summary;
@@ -378,35 +300,11 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
     sqlite3_bind_text(w, 23, run.params_json.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_double(w, 24, unix_now());
     write.step();
-    ++computed;
     report_progress(call, db, request_id, ++done, total);
-    txn.commit();
   };
-  bool complete = false;
-  try {
-    // A failed write (an interrupt surfacing there, say) stops the running simulations too:
-    // parallel_for_each joins them before the error propagates.
-    auto finished_or_stop = [&](size_t i) {
-      try {
-        finished(i);
-      } catch (...) {
-        stop.request_stop();
-        throw;
-      }
-    };
-    complete = calib::parallel_for_each(todo.size(), worker_threads(o.threads, todo.size()), work, finished_or_stop,
-                                        interrupt_poll(db, stop));
-  } catch (const SqlError&) {
-    if (!interrupted(db)) throw;  // an interrupt may also surface as a failed write
-  }
-  if (!complete || stop.stop_requested()) {
-    call.fail("interrupted after " + std::to_string(computed) + " of " + std::to_string(todo.size()) +
-              " runs to compute; those are committed, and the next call resumes", SQLITE_INTERRUPT);
-  }
-  if (failed > 0) {
-    call.fail(std::to_string(failed) + " of " + std::to_string(todo.size()) + " runs failed (the " +
-              std::to_string(computed) + " others are committed); first: " + first_error);
-  }
+  auto describe_run = [](const SimulationRun& r) { return r.wheel_id + " (" + r.label + ")"; };
+  const long long computed =
+      simulate_runs(call, db, runs, todo, worker_threads(o.threads, todo.size()), write_run, describe_run);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return "{\"crossing_id\":" + json_string(crossing_id) + ",\"runs\":" + std::to_string(total) + ",\"computed\":" +
          std::to_string(computed) + ",\"skipped\":" + std::to_string(total - static_cast<long long>(todo.size())) +
