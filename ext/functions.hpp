@@ -23,6 +23,7 @@ const std::vector<TableFunction>& mbs_db_table_functions();  // they read the da
 const std::vector<ScalarFunction>& geo_scalar_functions();
 const std::vector<TableFunction>& geo_table_functions();
 const std::vector<ScalarFunction>& reference_functions();
+const std::vector<ScalarFunction>& figure16_functions();
 const std::vector<ScalarFunction>& request_functions();
 const std::vector<ScalarFunction>& calibrate_functions();
 

@@ -73,7 +73,7 @@ Refusal register_all(sqlite3* db) {
                             &geo_scalar_functions(), &alert_functions()}) {
     if (const Refusal r = register_scalars(db, *table); r.code != SQLITE_OK) return r;
   }
-  for (const auto* table : {&reference_functions(), &request_functions(), &calibrate_functions()}) {
+  for (const auto* table : {&reference_functions(), &figure16_functions(), &request_functions(), &calibrate_functions()}) {
     if (const Refusal r = register_scalars(db, *table); r.code != SQLITE_OK) return r;
   }
   for (const auto* table : {&ts_table_functions(), &cm_table_functions(), &mbs_table_functions(),

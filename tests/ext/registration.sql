@@ -43,6 +43,7 @@ INSERT INTO expected_function VALUES
   ('cm_alert_comment', 's', 3, 'direct'),
   ('mbs_summary', 's', 1, 'direct'),
   ('mbs_reference', 's', 1, 'direct'), ('mbs_reference', 's', 2, 'direct'),
+  ('mbs_figure16', 's', 0, 'direct'), ('mbs_figure16', 's', 1, 'direct'),
   ('mbs_process_requests', 's', 0, 'direct'), ('mbs_process_requests', 's', 1, 'direct'),
   ('mbs_calibrate', 's', 1, 'direct'), ('mbs_calibrate', 's', 2, 'direct');
 

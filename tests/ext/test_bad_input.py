@@ -616,6 +616,7 @@ class NoSchema(SqlTestCase):
         ("geo_fatigue_area", "SELECT geo_fatigue_area('NOMINAL')"),
         ("mbs_summary", "SELECT mbs_summary('{\"crossing_id\": \"NOMINAL\", \"wheel_id\": \"S1002\"}')"),
         ("mbs_reference", "SELECT mbs_reference('NOMINAL')"),
+        ("mbs_figure16", "SELECT mbs_figure16()"),
         ("mbs_calibrate", "SELECT mbs_calibrate('NOMINAL')"),
         ("mbs_process_requests", "SELECT mbs_process_requests()"),
         ("cm_refresh", "SELECT cm_refresh()"),
@@ -667,6 +668,7 @@ class InsideAWritingStatement(unittest.TestCase):
             ("cm_alert_comment", "cm_alert_comment(1, 'anna', 'seen')"),
             ("railcm_migrate", "railcm_migrate()"),
             ("mbs_reference", "mbs_reference('X')"),
+            ("mbs_figure16", "mbs_figure16()"),
             ("mbs_calibrate", "mbs_calibrate('X')"),
             ("mbs_process_requests", "mbs_process_requests()"),
         ]

@@ -130,6 +130,19 @@ class ReferenceTest(unittest.TestCase):
         self.assertIn("inside an open transaction", str(e.exception))
         self.conn.execute("ROLLBACK")
 
+    def test_figure16_errors_name_the_option(self):
+        for options_json, fragment in [
+                ('{"crossing": "NOPE"}', "mbs_figure16: options_json: no crossing 'NOPE'"),
+                ('{"wheels": -1}', '"wheels" must be'),
+                ('{"speed": 0}', '"speed" must be'),
+                ('{"time_step": 1e-4}', '"time_step"'),
+                ('[1]', "mbs_figure16: argument 1 (options_json)")]:
+            with self.subTest(options_json):
+                with self.assertRaises(sqlite3.OperationalError) as e:
+                    self.conn.execute("SELECT mbs_figure16(?)", (options_json,)).fetchall()
+                self.assertIn(fragment, str(e.exception))
+        self.assertEqual(self.conn.execute("SELECT count(*) FROM figure16_runs").fetchone()[0], 0)
+
     def test_interrupt_keeps_finished_runs(self):
         returned = threading.Event()
 
