@@ -46,7 +46,7 @@ RecognisedTrain recognised_train(const Call& call, const Vec& accel, double fs) 
   DetectionSignal signal;
   call.check(make_detection_signal(accel, fs, signal));
   RecognisedTrain out;
-  call.check(TrainRecogniser(*catalogue).recognise(signal, out.recognition, clipping_bursts(accel, fs)));
+  call.check(TrainRecogniser(*catalogue).recognise(signal, out.recognition, clipping_marks(accel, fs)));
   out.reference = reference_bogie(out.recognition, *catalogue, static_cast<double>(accel.size()) / fs);
   return out;
 }

@@ -60,7 +60,7 @@ Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
   std::optional<BogiePassage> reference;
   if (!in.known_speed && in.recogniser != nullptr) {
     TrainRecognition r;
-    if (const Status s = in.recogniser->recognise(detection, r, clipping_bursts(accel, fs)); !s.ok()) {
+    if (const Status s = in.recogniser->recognise(detection, r, clipping_marks(accel, fs)); !s.ok()) {
       missing(m, kFlagNoAxles, s.message());
       return Status::Ok();
     }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/format.hpp"
+#include "core/monitor/impact_times.hpp"
 
 namespace railcm {
 
@@ -34,6 +35,13 @@ std::vector<double> clipping_bursts(ConstVecRef accel, double fs) {
     last = t;
   }
   return bursts;
+}
+
+ClippingMarks clipping_marks(ConstVecRef accel, double fs) {
+  ClippingMarks marks;
+  marks.bursts = clipping_bursts(accel, fs);
+  if (!marks.bursts.empty()) marks.strikes = impact_times(accel, fs);
+  return marks;
 }
 
 }  // namespace railcm

@@ -31,4 +31,11 @@ bool shows_clipping(ConstVecRef accel);
 inline constexpr double kClipBurstGap = 0.020;  // s
 std::vector<double> clipping_bursts(ConstVecRef accel, double fs);
 
+// What a clipped recording gives the train recogniser (train_recognition.hpp): its clipping
+// bursts and its crossing strikes (impact_times.hpp); both empty when it shows no clipping.
+struct ClippingMarks {
+  std::vector<double> bursts, strikes;  // s
+};
+ClippingMarks clipping_marks(ConstVecRef accel, double fs);
+
 }  // namespace railcm

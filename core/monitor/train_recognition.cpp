@@ -21,7 +21,25 @@ static_assert(kIndistinguishableAxles == kGapToleranceFixed);
 double search_gate(double d) { return 0.3 + 0.04 * d; }
 double search_scale(double d) { return 0.05 + 0.01 * d; }
 double accept_tolerance(double d) { return kGapToleranceFixed + kGapToleranceShare * d; }
-double single_axle_tolerance(double d) { return kSingleAxleToleranceFixed + kGapToleranceShare * d; }
+
+// What a reading's distances are held to, m for a distance d: the band's pulses' (times
+// kClippedToleranceScale for a clipped recording), or the strikes' (impact_times.hpp), whose
+// every time lies up to a wheel's landing spread from its axle's; the dynamic programme's gate
+// and scale widen as much.
+struct Tolerances {
+  double gap_fixed, gap_share, single_fixed, wheelbase_fixed, wheelbase_share, gate;
+  double centre(double d) const { return gap_fixed + gap_share * d; }
+  double single(double d) const { return single_fixed + gap_share * d; }
+  double wheelbase(double d) const { return wheelbase_fixed + wheelbase_share * d; }
+};
+Tolerances band_tolerances(double scale) {
+  return {scale * kGapToleranceFixed, scale * kGapToleranceShare, scale * kSingleAxleToleranceFixed,
+          scale * kWheelbaseToleranceFixed, scale * kWheelbaseToleranceShare, 1.0};
+}
+Tolerances impact_tolerances() {
+  return {kImpactLandingSpread, kGapToleranceShare, kImpactLandingSpread, kImpactLandingSpread, 0.0,
+          kImpactLandingSpread / kGapToleranceFixed};
+}
 // Speeds tried are merged within this share of each other.
 constexpr double kSpeedMerge = 0.005;
 constexpr double kMinSpeed = 5.0;  // m/s
@@ -160,7 +178,7 @@ constexpr int kStepPeaks[] = {0, 1, 2, 2, 3, 3, 0};  // how many peaks back the 
 // impact), or over an axle whose pulse that impact displaced (kept, its time not used): the
 // distance then checked is the one across it. Each costs kIrregularCost.
 bool best_reading(const std::vector<Slot>& slots, const Pulses& pulses, const Profile& profile, bool start_open,
-                  bool end_open, Reading& out) {
+                  bool end_open, double gate, Reading& out) {
   const std::vector<double>& t = pulses.t;
   const size_t n = t.size(), S = slots.size();
   std::vector<double> cost(4 * S, kInf);  // a ring of the rows of peaks i .. i + 3
@@ -176,8 +194,8 @@ bool best_reading(const std::vector<Slot>& slots, const Pulses& pulses, const Pr
   for (size_t i = 0; i < n; ++i) position[i] = profile.position(t[i]);
   auto reach = [&](size_t i, size_t j, double base, Step step, size_t from, int mid, int to, double d) {
     const double err = position[j] - position[i] - d;
-    if (std::fabs(err) > search_gate(d)) return;
-    const double z = err / search_scale(d);
+    if (std::fabs(err) > gate * search_gate(d)) return;
+    const double z = err / (gate * search_scale(d));
     const double c = base + z * z;
     double& here = row(j)[to];
     if (c < here) here = c, back[j * S + to] = pack(step, static_cast<int>(from), mid), alive[j] = 1;
@@ -307,7 +325,7 @@ bool group_counts_hold(const TrainType& type, const std::vector<Slot>& slots, co
 // A bogie's centre is found from its axles whose pulses are not displaced; a bogie with none is
 // passed over (the distance across it is checked). rms: of the centre distances' errors, m;
 // rms_tolerance: of their tolerances.
-bool distances_within(const std::vector<Slot>& slots, const Reading& r, const Profile& fitted, double scale,
+bool distances_within(const std::vector<Slot>& slots, const Reading& r, const Profile& fitted, const Tolerances& tol,
                       double& rms, double& rms_tolerance, int& centre_gaps, double& worst) {
   const std::vector<double>& t = r.times;
   worst = 0;
@@ -323,7 +341,7 @@ bool distances_within(const std::vector<Slot>& slots, const Reading& r, const Pr
     if (bogie_goes_on) {
       if (r.unsure[i] || r.unsure[i + 1]) continue;
       const double err = fitted.position(t[i + 1]) - fitted.position(t[i]) - r.gaps[i];
-      worst = std::max(worst, std::fabs(err) / (scale * (kWheelbaseToleranceFixed + kWheelbaseToleranceShare * r.gaps[i])));
+      worst = std::max(worst, std::fabs(err) / tol.wheelbase(r.gaps[i]));
       continue;
     }
     if (seen > 0) {
@@ -337,7 +355,7 @@ bool distances_within(const std::vector<Slot>& slots, const Reading& r, const Pr
   for (size_t k = 1; k < train_centres.size(); ++k) {
     const double d = train_centres[k] - train_centres[k - 1];
     const double err = fitted_centres[k] - fitted_centres[k - 1] - d;
-    const double limit = scale * (single[k] && single[k - 1] ? single_axle_tolerance(d) : accept_tolerance(d));
+    const double limit = single[k] && single[k - 1] ? tol.single(d) : tol.centre(d);
     sum += err * err;
     tolerance += limit * limit;
     worst = std::max(worst, std::fabs(err) / limit);
@@ -351,7 +369,7 @@ bool distances_within(const std::vector<Slot>& slots, const Reading& r, const Pr
 
 // Reads the axles as `type` from the hypothesis speed v0, refits, and judges the reading.
 Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const Pulses& pulses, double duration,
-                  double v0, double scale) {
+                  double v0, const Tolerances& tol) {
   const std::vector<double>& t = pulses.t;
   Verdict best;
   Profile profile{t.front(), 0.0, v0, 0.0};
@@ -362,12 +380,12 @@ Verdict try_speed(const TrainType& type, const std::vector<Slot>& slots, const P
     const bool start_open = t.front() * v_start < kMinEndClearance;
     const bool end_open = (duration - t.back()) * v_end < kMinEndClearance;
     Reading r;
-    if (!best_reading(slots, pulses, profile, start_open, end_open, r)) break;
+    if (!best_reading(slots, pulses, profile, start_open, end_open, tol.gate, r)) break;
     Profile fitted;
     if (!fit_profile(r, fitted)) break;
     Verdict v;
     v.reading = r, v.profile = fitted, v.start_open = start_open, v.end_open = end_open;
-    v.within = distances_within(slots, r, fitted, scale, v.rms, v.rms_tolerance, v.centre_gaps, v.worst);
+    v.within = distances_within(slots, r, fitted, tol, v.rms, v.rms_tolerance, v.centre_gaps, v.worst);
     // Over the axles whose times are used.
     const auto first = std::find(r.unsure.begin(), r.unsure.end(), 0) - r.unsure.begin();
     const auto last = r.unsure.rend() - std::find(r.unsure.rbegin(), r.unsure.rend(), 0) - 1;
@@ -556,7 +574,7 @@ struct TypeResult {
 // The best accepted reading of t as each type.
 std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const std::vector<std::vector<Slot>>& slots,
                                           const Pulses& pulses, double duration, double v_lo, double v_hi,
-                                          double scale, std::vector<Doubt>& doubts) {
+                                          const Tolerances& tol, std::vector<Doubt>& doubts) {
   std::vector<TypeResult> results;
   const std::vector<double>& t = pulses.t;
   const size_t n = t.size();
@@ -577,7 +595,7 @@ std::vector<TypeResult> read_as_each_type(const TrainCatalogue& catalogue, const
     }
     TypeResult best{static_cast<int>(k), {}, {}};
     for (double v : speeds) {
-      Verdict verdict = try_speed(type, slots[k], pulses, duration, v, scale);
+      Verdict verdict = try_speed(type, slots[k], pulses, duration, v, tol);
       const bool served = verdict.mean_speed >= v_lo && verdict.mean_speed <= v_hi;
       verdict.accepted = verdict.accepted && served;
       if (verdict.plausible && served) doubts.push_back({static_cast<int>(k), verdict.mean_speed});
@@ -657,6 +675,47 @@ void describe(const TrainCatalogue& catalogue, const std::vector<Slot>& slots, c
   out.vehicles = vehicle + 1;
 }
 
+// RMS of the bogie centres' positions along the fit about the type's (their mean offset
+// removed), m. A strike lies up to the landing spread from its axle, and a bogie's centre
+// averages two; a vehicle of another length than the type's (a near miss) shifts every centre
+// after it, which the distances between neighbours, each within the spread, do not show.
+double centre_residual_rms(const std::vector<Slot>& slots, const Verdict& v) {
+  const Reading& r = v.reading;
+  std::vector<double> residuals;
+  double s = 0, sum = 0;
+  int in_bogie = 0;
+  for (size_t i = 0; i < r.times.size(); ++i) {
+    if (i > 0) s += r.gaps[i - 1];
+    sum += v.profile.position(r.times[i]) - s, ++in_bogie;
+    const bool bogie_goes_on =
+        i + 1 < r.times.size() && r.gaps[i] < kMaxBogieWheelbase && !slots[r.slots[i + 1]].vehicle_first;
+    if (bogie_goes_on) continue;
+    residuals.push_back(sum / in_bogie);
+    sum = 0, in_bogie = 0;
+  }
+  double mean = 0, squares = 0;
+  for (double x : residuals) mean += x;
+  mean /= static_cast<double>(residuals.size());
+  for (double x : residuals) squares += (x - mean) * (x - mean);
+  return std::sqrt(squares / static_cast<double>(residuals.size()));
+}
+
+// The readings of a clipped recording from its crossing strikes: each type's best, its bogie
+// centres within kImpactCentreRmsShare of the strikes' own scatter (a uniform landing spread
+// averaged over a bogie's two axles: spread / √24) about the type's.
+std::vector<TypeResult> read_strikes(const TrainCatalogue& catalogue, const std::vector<std::vector<Slot>>& slots,
+                                     const std::vector<double>& strikes, double duration, std::vector<Doubt>& doubts) {
+  Pulses pulses;
+  pulses.t = strikes;
+  pulses.weak.assign(strikes.size(), 0);
+  std::vector<TypeResult> found = read_as_each_type(catalogue, slots, pulses, duration, kMinSpeed, kInf,
+                                                    impact_tolerances(), doubts);
+  const double limit = kImpactCentreRmsShare * kImpactLandingSpread / std::sqrt(24.0);
+  std::erase_if(found, [&](const TypeResult& r) { return centre_residual_rms(slots[r.type], r.verdict) > limit; });
+  for (TypeResult& r : found) r.axle_times = strikes;
+  return found;
+}
+
 }  // namespace
 
 struct TrainRecogniser::Slots {
@@ -674,10 +733,12 @@ TrainRecogniser::TrainRecogniser(const TrainCatalogue& catalogue) : catalogue_(c
 TrainRecogniser::~TrainRecogniser() = default;
 
 Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognition& out,
-                                  const std::vector<double>& clip_bursts) const {
+                                  const ClippingMarks& clipping) const {
   out = TrainRecognition();
+  const std::vector<double>& clip_bursts = clipping.bursts;
+  const std::vector<double>& strikes = clipping.strikes;
   const bool clipped = !clip_bursts.empty();
-  const double scale = clipped ? kClippedToleranceScale : 1.0;
+  const Tolerances band_tol = band_tolerances(clipped ? kClippedToleranceScale : 1.0);
   const TrainCatalogue& catalogue = catalogue_;
   const std::vector<std::vector<Slot>>& slots = slots_->of_type;
   const double rate = signal.rate;
@@ -701,7 +762,7 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     const std::vector<double>& t = pulses.t;
     most_axles = std::max(most_axles, t.size());
     if (t.size() < static_cast<size_t>(kMinRecognisedAxles) || t.size() > static_cast<size_t>(kMaxReadAxles)) continue;
-    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, pulses, duration, v / half, v * half, scale, doubts);
+    std::vector<TypeResult> found = read_as_each_type(catalogue, slots, pulses, duration, v / half, v * half, band_tol, doubts);
     for (TypeResult& r : found) {
       r.axle_times = t;
       auto same = std::find_if(results.begin(), results.end(), [&](const TypeResult& x) { return x.type == r.type; });
@@ -712,6 +773,14 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
   std::erase_if(results, [&](const TypeResult& r) {
     return axles_merged(coarse, r.axle_times, r.verdict.mean_speed) || too_many_bursts(clip_bursts, r.verdict.reading);
   });
+  // A clipped recording's band may show no train at all: its strikes still do. Only the strikes'
+  // readings and doubts count then (the band's are the clipping's).
+  if (results.empty() && clipped && strikes.size() >= static_cast<size_t>(kMinRecognisedAxles) &&
+      strikes.size() <= static_cast<size_t>(kMaxReadAxles)) {
+    doubts.clear();
+    results = read_strikes(catalogue, slots, strikes, duration, doubts);
+    out.from_strikes = !results.empty();
+  }
   std::sort(results.begin(), results.end(),
             [](const TypeResult& a, const TypeResult& b) { return a.verdict.rms < b.verdict.rms; });
   if (results.empty()) {

@@ -30,6 +30,12 @@
 //    kDoubtScale times the tolerances. More than one at one speed: the best, when its centre
 //    distances fit clearly better (kAmbiguityChi2); else 'unknown' (ambiguous).
 //    An unknown train has no speed.
+// 5. Clipped recordings. Each strike of a wheel at the nose that clips loses an impulse as large
+//    as an axle's whole quasi-static pulse, and the band then shows no train. When a clipped
+//    recording's band gives no reading, its strikes (impact_times.hpp), one per wheelset, are read
+//    instead as steps 2-4 read pulses, with every distance within the wheels' landing spread
+//    (kImpactLandingSpread) and, against near misses, the RMS of the bogie centres about the
+//    type's within kImpactCentreRmsShare of the strikes' own scatter.
 #pragma once
 
 #include <memory>
@@ -38,6 +44,8 @@
 #include <vector>
 
 #include "core/monitor/bogie_detection.hpp"
+#include "core/monitor/impact_times.hpp"
+#include "core/monitor/saturation.hpp"
 #include "core/monitor/train_catalogue.hpp"
 #include "core/status.hpp"
 
@@ -68,6 +76,9 @@ inline constexpr double kCentreDistanceSigma = 0.03;  // m
 inline constexpr double kSpeedAgreement = 0.01;
 inline constexpr double kDoubtScale = 1.5;
 inline constexpr int kMinRecognisedAxles = 6;
+// A reading from the strikes: the RMS of its bogie centres about the type's within this many times
+// the strikes' own scatter.
+inline constexpr double kImpactCentreRmsShare = 1.8;
 // A violent impact at a degraded crossing can displace an axle's pulse by more than half a metre
 // or add a weak pulse of its own (below kWeakPulseShare of the median pulse). A reading may pass
 // over such pulses, at kIrregularCost squared scale units each (the distance across them is
@@ -102,9 +113,10 @@ struct TrainRecognition {
   bool ambiguous = false;          // more than one type fits about as well
   int displaced_axles = 0;         // axles read whose pulses were displaced (times not used)
   int spurious_pulses = 0;         // weak pulses read as no axle
+  bool from_strikes = false;       // read from the crossing strikes (a clipped recording's band showed none)
   bool starts_in_view = false;     // the recording shows quiet track before the first axle
   bool ends_in_view = false;       // ... and after the last
-  std::vector<double> axle_times;  // s, as detected
+  std::vector<double> axle_times;  // s, as detected (the strikes' times when from_strikes)
   std::vector<AxleReading> axles;  // the accepted reading, when recognised
   std::string note;                // why unknown
 };
@@ -119,13 +131,17 @@ class TrainRecogniser {
   ~TrainRecogniser();
   TrainRecogniser(const TrainRecogniser&) = delete;
   TrainRecogniser& operator=(const TrainRecogniser&) = delete;
-  // clip_bursts: the recording's clipping bursts (saturation.hpp: clipping_bursts), empty when
-  // it did not clip. A clipped recording's distance tolerances are kClippedToleranceScale times
+  // clipping: the recording's clipping bursts and crossing strikes (saturation.hpp:
+  // clipping_marks), empty when it did not clip. A clipped recording's distance tolerances are kClippedToleranceScale times
   // as wide (a clipped impact bends the quasi-static band), and a reading is refused whose span
   // holds more bursts than kBurstsPerAxle times its axles plus kSpareBursts (each axle's impact
   // clips at most once: more bursts are axles that a band for too low a speed merged).
+  // When the clipped recording's band gives no
+  // reading, the axles are read from the strikes instead, with distance tolerances of the wheels'
+  // landing spread (kImpactLandingSpread) and the bogie centres' scatter about the type's within
+  // kImpactCentreRmsShare of theirs.
   Status recognise(const DetectionSignal& signal, TrainRecognition& out,
-                   const std::vector<double>& clip_bursts = {}) const;
+                   const ClippingMarks& clipping = {}) const;
   const TrainCatalogue& catalogue() const { return catalogue_; }
 
  private:

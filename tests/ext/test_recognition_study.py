@@ -4,11 +4,12 @@ sensors of +-50 g and +-100 g, as bench_train_recognition makes and prints them 
 matrix is in the test's output).
 
 Asserted: no passage with a speed off by more than 1 %; at least 99 % of the foreign trains
-'unknown'. The issue's target for catalogue trains (99 % recognised) is not met: on unclipped
-recordings 95.7 % here, 96.4-97.4 % on three seeds of 1000 passages (bench), about half of the
-misses trains cut before or after their locomotive whose coaches are, scaled, freight wagons
-(ambiguous by their axles alone); on clipped recordings about 5 %. The test holds the unclipped
-share at 95 % or more so that it cannot fall unseen. The benchmarks are not built under the sanitizers: skipped there."""
+'unknown'. The issue's target for catalogue trains (99 % recognised) is not met: 95.6 % here
+(unclipped 95.7 %, clipped 93.5 %), 96.2-96.7 % on three seeds of 1000 passages (bench), about
+half of the misses trains cut before or after their locomotive whose coaches are, scaled,
+freight wagons (ambiguous by their axles alone). The test holds the unclipped share at 95 % and
+the clipped one (read from the crossing strikes) at 85 % or more so that neither can fall unseen.
+The benchmarks are not built under the sanitizers: skipped there."""
 import os
 import re
 import subprocess
@@ -57,6 +58,11 @@ class RecognitionStudy(unittest.TestCase):
         right, of = share(self.out, "  unclipped recordings (target >= 99 %): ")
         self.assertGreater(of, 300)
         self.assertGreaterEqual(right, 0.95 * of)
+
+    def test_catalogue_trains_on_clipped_recordings(self):
+        right, of = share(self.out, "  clipped recordings:                    ")
+        self.assertGreater(of, 20)
+        self.assertGreaterEqual(right, 0.85 * of)
 
 
 if __name__ == "__main__":

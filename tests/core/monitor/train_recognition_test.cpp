@@ -65,7 +65,7 @@ TrainRecognition recognise(const TrainCatalogue& catalogue, const synth::Passage
   DetectionSignal signal;
   EXPECT_TRUE(make_detection_signal(accel, p.fs, signal).ok());
   TrainRecognition r;
-  EXPECT_TRUE(TrainRecogniser(catalogue).recognise(signal, r, clipping_bursts(accel, p.fs)).ok());
+  EXPECT_TRUE(TrainRecogniser(catalogue).recognise(signal, r, clipping_marks(accel, p.fs)).ok());
   return r;
 }
 
@@ -174,6 +174,58 @@ TEST(TrainRecognition, PulsesDisplacedByViolentImpactsDoNotHideTheTrain) {
   }
   EXPECT_GE(4 * recognised, 3 * kPassages);
   EXPECT_GT(displaced, 0);  // the case arises
+}
+
+// At the worst crossing state with a ±50 g sensor every passage clips, and each clipped strike
+// bends the quasi-static band as much as an axle's pulse: the band shows no train. The strikes
+// do: wanted, seven in eight X2 passages typed from them at their speed; and a set with one coach
+// 5 % longer than the catalogue's, read from its strikes too, 'unknown'.
+TEST(TrainRecognition, ClippedRecordingsAreReadFromTheirStrikes) {
+  const TrainCatalogue catalogue = x2_and_emu_catalogue();
+  int from_strikes = 0;
+  constexpr int kPassages = 8;
+  for (int k = 0; k < kPassages; ++k) {
+    synth::PassageSpec spec;
+    spec.train = "X2", spec.n_coaches = 4 + k % 3, spec.power_car_leading = k % 2 == 0;
+    spec.speed = 40.0 + 1.5 * k, spec.speed_drift = 0.01, spec.support = "stiff", spec.sensor_position = 0.9;
+    spec.degradation = 1.0, spec.noise_rms = 0.05, spec.range_g = 50, spec.seed = 300 + k;
+    synth::Passage p;
+    const TrainRecognition r = recognise(catalogue, spec, p);
+    ASSERT_TRUE(p.clipped) << "passage " << k;
+    EXPECT_TRUE(r.train_type == "X2" || r.train_type == "unknown") << "passage " << k << ": " << r.train_type;
+    if (r.train_type != "X2") continue;
+    from_strikes += r.from_strikes;
+    EXPECT_NEAR(*r.speed / p.mean_speed, 1.0, 0.01) << "passage " << k;
+  }
+  EXPECT_GE(8 * from_strikes, 7 * kPassages);
+}
+
+TEST(TrainRecognition, ANearMissReadFromItsStrikesIsUnknown) {
+  const TrainCatalogue catalogue = x2_and_emu_catalogue();
+  const VehicleType& coach = catalogue.vehicles()[1];
+  int unknown = 0;
+  constexpr int kPassages = 6;
+  for (int k = 0; k < kPassages; ++k) {
+    synth::PassageSpec spec;
+    spec.vehicles.push_back({"X2-X2", 17.75, {2.9375, 5.8375, 11.9125, 14.8125}, 17.5 * kTonneRec});
+    for (int c = 0; c < 5; ++c) {
+      synth::VehicleSpec v{coach.id, coach.length, coach.axles, coach.axle_load};
+      if (c == 1 + k % 3) {  // 5 % longer
+        v.length *= 1.05;
+        for (double& x : v.axles) x *= 1.05;
+      }
+      spec.vehicles.push_back(v);
+    }
+    spec.vehicles.push_back({"X2-UB2X", 24.95, {2.175, 5.075, 19.875, 22.775}, 15.5 * kTonneRec});
+    spec.speed = 42.0 + k, spec.support = "stiff", spec.sensor_position = 0.9, spec.degradation = 1.0;
+    spec.noise_rms = 0.05, spec.range_g = 50, spec.seed = 400 + k;
+    synth::Passage p;
+    const TrainRecognition r = recognise(catalogue, spec, p);
+    ASSERT_TRUE(p.clipped) << "passage " << k;
+    unknown += r.train_type == "unknown";
+    EXPECT_FALSE(r.speed.has_value() && r.train_type != "unknown") << "passage " << k << " read as " << r.train_type;
+  }
+  EXPECT_EQ(unknown, kPassages);
 }
 
 TEST(TrainRecognition, ClippingBurstsAreOnePerImpact) {
