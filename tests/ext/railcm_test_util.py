@@ -24,6 +24,8 @@ EXT = os.environ.get("RAILCM_EXT", os.path.join(BUILD_DIR, "railcm.so"))
 SYNTH = os.path.join(BUILD_DIR, "railcm-synth")
 CROSSINGS_CSV = os.path.join(SOURCE_DIR, "fixtures", "crossings.csv")
 G = 9.80665  # m/s² per g
+SANITIZED = "asan" in os.environ.get("LD_PRELOAD", "")
+OUTPUT_HASHES = os.path.join(HERE, "output_hashes.json")
 
 
 def connect(path=":memory:", autocommit=False, timeout=5.0):
@@ -312,3 +314,24 @@ def run_fuzz_child(test, code):
     test.assertEqual(proc.returncode, 0, "fuzz: %s\n  %s" % (last, "\n  ".join(unexpected)))
     values, errors = (int(w) for w in last.split()[1:5:2])
     return values, errors, last
+
+
+def check_output_hash(test, name, rows):
+    """Asserts that the SHA-256 of rows (as Python writes them: floats to the last bit) is the one
+    pinned under name in tests/ext/output_hashes.json; RAILCM_UPDATE_HASHES=1 pins it instead."""
+    import hashlib
+    import json
+    digest = hashlib.sha256(repr([tuple(r) for r in rows]).encode()).hexdigest()
+    pinned = {}
+    if os.path.exists(OUTPUT_HASHES):
+        with open(OUTPUT_HASHES, encoding="utf-8") as f:
+            pinned = json.load(f)
+    if os.environ.get("RAILCM_UPDATE_HASHES") == "1":
+        pinned[name] = digest
+        with open(OUTPUT_HASHES, "w", encoding="utf-8") as f:
+            json.dump(pinned, f, indent=2, sort_keys=True)
+            f.write("\n")
+        return
+    test.assertIn(name, pinned, "no pinned hash for %s (RAILCM_UPDATE_HASHES=1 pins it)" % name)
+    test.assertEqual(digest, pinned[name], "%s changed (%d rows): a behaviour change updates "
+                     "tests/ext/output_hashes.json with RAILCM_UPDATE_HASHES=1 and says why" % (name, len(rows)))

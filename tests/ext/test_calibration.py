@@ -25,7 +25,8 @@ import subprocess
 import tempfile
 import unittest
 
-from railcm_test_util import EXT, SOURCE_DIR, kill_at_seeded_moments, sigkill_when, connect as util_connect
+from railcm_test_util import (EXT, SOURCE_DIR, check_output_hash, kill_at_seeded_moments, sigkill_when,
+                              connect as util_connect)
 
 MAKE = os.path.join(SOURCE_DIR, "fixtures", "calib", "make-calib-db")
 WORKER = os.path.join(SOURCE_DIR, "scripts", "railcm-worker")
@@ -139,6 +140,15 @@ class CalibrationTest(unittest.TestCase):
             "FROM calibration_trace WHERE calibration_id = ?", (cid,)).fetchone()
         self.assertEqual(2 * (n - screening) + screening, simulations)
         self.assertEqual(best, objective)
+
+    def test_calibration_output_is_pinned(self):
+        # The request's calibration, every column but its timing and the options text.
+        rows = self.conn.execute(
+            "SELECT crossing_id, method, chosen, ballast_stiffness, ballast_damping, pad_stiffness, pad_damping, "
+            "voided_sleepers, void_depth, rail_bending_factor, params_json, objective, nominal_objective, simulations, "
+            "passages, passage_ids, speed FROM calibrations ORDER BY calibration_id").fetchall()
+        self.assertEqual(len(rows), 1)
+        check_output_hash(self, "calibration.%s" % CROSSING, rows)
 
     def test_killed_calibration_resumes_from_finished_evaluations(self):
         conn = connect(self.kill_db)
