@@ -141,6 +141,15 @@ class CalibrationTest(unittest.TestCase):
         self.assertEqual(2 * (n - screening) + screening, simulations)
         self.assertEqual(best, objective)
 
+    def test_objective_does_not_depend_on_the_worker_threads(self):
+        truth = {k: v for k, v in self.truth.items() if k in PARAMETER_KEYS}
+        outs = []
+        for threads in (1, 2):
+            options = dict(CI_OPTIONS, method="evaluate", threads=threads, **truth)
+            out = json.loads(self.conn.execute("SELECT mbs_calibrate(?, ?)", (CROSSING, json.dumps(options))).fetchone()[0])
+            outs.append((out["objective"], out["measured_spread"]))
+        self.assertEqual(outs[0], outs[1])
+
     def test_calibration_output_is_pinned(self):
         # The request's calibration, every column but its timing and the options text.
         rows = self.conn.execute(

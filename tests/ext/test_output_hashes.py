@@ -1,7 +1,8 @@
 """Outputs pinned by hash (tests/ext/output_hashes.json), so that a refactoring that changes no
 behaviour is seen to change no output: the refresh (every column of passage_metrics and
 crossing_daily but the time it ran) on railcm-synth's passages of the six fixture crossings, and
-a reference set (mbs_runs but its timings). The calibration's is pinned in test_calibration.py.
+a reference set (mbs_runs but its timings), the same on one worker thread and on two. The
+calibration's is pinned in test_calibration.py.
 A commit that changes behaviour on purpose updates the file (RAILCM_UPDATE_HASHES=1 rewrites
 it) and says why. Release only: the sanitized build's floating point may differ in the last bit."""
 import os
@@ -51,6 +52,18 @@ class OutputHashes(unittest.TestCase):
         self.assertEqual(len(runs), 3)
         check_output_hash(self, "reference.mbs_runs", runs)
         conn.close()
+
+    def test_reference_set_does_not_depend_on_the_worker_threads(self):
+        rows = []
+        for threads in (1, 2):
+            conn = make_db(os.path.join(self.tmp, "threads%d.db" % threads))
+            options = REFERENCE_OPTIONS[:-1] + ', "threads": %d}' % threads
+            conn.execute("SELECT mbs_reference('SG 21A', ?)", (options,)).fetchall()
+            rows.append(conn.execute("SELECT %s FROM mbs_runs ORDER BY wheel_id" % stable_columns(
+                conn, "mbs_runs", {"run_id", "run_seconds", "computed_at"})).fetchall())
+            conn.close()
+        self.assertEqual(len(rows[0]), 3)
+        self.assertEqual(rows[0], rows[1])
 
 
 if __name__ == "__main__":
