@@ -336,7 +336,7 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
   call.check(calib::make_calibration_problem(base, screening_cases, space, passages, screening_problem));
   const calib::TrackParameters start = space.start(base);
 
-  const unsigned threads = worker_threads(o.threads, 64);
+  const unsigned threads = worker_count(o.threads, 64);
   const calib::GridOptions grid_options;
   const calib::OptimiserOptions optimiser_options = o.optimiser;
   long long done = 0;

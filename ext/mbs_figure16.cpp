@@ -164,7 +164,7 @@ void mbs_figure16(Call& call) {
     return r.wheel_id + " at '" + crossing_of(r) + "' (" + r.label + ")";
   };
   const long long computed =
-      simulate_runs(call, db, batch.runs, todo, worker_threads(o.integer("threads"), todo.size()), write_run, describe_run);
+      simulate_runs(call, db, batch.runs, todo, worker_count(o.integer("threads"), todo.size()), write_run, describe_run);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const size_t total = batch.runs.size();
   call.result_text("{\"runs\":" + std::to_string(total) + ",\"computed\":" + std::to_string(computed) +

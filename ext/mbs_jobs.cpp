@@ -48,10 +48,4 @@ double unix_now() {
                                  std::chrono::system_clock::now().time_since_epoch()).count()) / 1e6;
 }
 
-unsigned worker_threads(long long requested, size_t n) {
-  long long t = requested > 0 ? requested : static_cast<long long>(std::max(1u, std::thread::hardware_concurrency()));
-  t = std::min<long long>({t, 64, static_cast<long long>(std::max<size_t>(n, 1))});
-  return static_cast<unsigned>(std::max<long long>(t, 1));
-}
-
 }  // namespace railcm::ext

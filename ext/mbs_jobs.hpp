@@ -13,6 +13,7 @@
 #include "core/sim/sim_params.hpp"
 #include "core/status.hpp"
 #include "core/stop_token.hpp"
+#include "core/worker_count.hpp"
 #include "ext/sql_function.hpp"
 
 namespace railcm::ext {
@@ -52,11 +53,8 @@ std::function<bool()> interrupt_poll(sqlite3* db, StopToken& token);
 // f must not use db.
 Status run_interruptible(sqlite3* db, const std::function<Status(const StopToken*)>& f);
 
-// The ceiling of the `threads` option of mbs_reference and mbs_calibrate.
-inline constexpr double kMaxThreads = 64;
-
-// Threads to use: `requested` (0: all cores), at most 64 and at most n.
-unsigned worker_threads(long long requested, size_t n);
+// The ceiling of the `threads` option of mbs_reference, mbs_figure16 and mbs_calibrate.
+inline constexpr double kMaxThreads = static_cast<double>(kMaxWorkerThreads);
 
 double unix_now();
 

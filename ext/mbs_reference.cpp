@@ -16,6 +16,7 @@
 #include "core/format.hpp"
 #include "core/geo/wheel_set.hpp"
 #include "core/io/json_object.hpp"
+#include "core/io/json_text.hpp"
 #include "core/sim/sim_summary.hpp"
 #include "core/sim/simulator.hpp"
 #include "ext/functions.hpp"
@@ -39,14 +40,6 @@ struct ReferenceOptions {
   std::vector<JsonMember> sim_overrides;
 };
 
-std::string json_string(const std::string& text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) >= 0x20) out += c;
-  }
-  return out + "\"";
-}
 
 bool truthy(const JsonMember& m, const Call& call) {
   if (const auto* b = std::get_if<bool>(&m.value)) return *b;
@@ -304,9 +297,9 @@ std::string run_reference(const Call& call, sqlite3* db, const std::string& cros
   };
   auto describe_run = [](const SimulationRun& r) { return r.wheel_id + " (" + r.label + ")"; };
   const long long computed =
-      simulate_runs(call, db, runs, todo, worker_threads(o.threads, todo.size()), write_run, describe_run);
+      simulate_runs(call, db, runs, todo, worker_count(o.threads, todo.size()), write_run, describe_run);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return "{\"crossing_id\":" + json_string(crossing_id) + ",\"runs\":" + std::to_string(total) + ",\"computed\":" +
+  return "{\"crossing_id\":" + json_quoted(crossing_id) + ",\"runs\":" + std::to_string(total) + ",\"computed\":" +
          std::to_string(computed) + ",\"skipped\":" + std::to_string(total - static_cast<long long>(todo.size())) +
          ",\"calibration_id\":" + (calibration.id > 0 ? std::to_string(calibration.id) : std::string("null")) +
          ",\"seconds\":" + fmt_num(seconds) + "}";

@@ -31,6 +31,7 @@
 #include "core/recording_limits.hpp"
 #include "core/format.hpp"
 #include "core/version.hpp"
+#include "core/worker_count.hpp"
 #include "ext/alert_evaluation.hpp"
 #include "ext/connection_catalogue.hpp"
 #include "ext/functions.hpp"
@@ -48,6 +49,8 @@ constexpr double kSecondsPerDay = 86400.0;
 // connection's thread writes and commits a batch (a commit's fsync can take tens of ms), small
 // enough to bound the decoded signals held (a 16,000-sample recording is 128 KB).
 constexpr size_t kReadAhead = 64;
+// The most workers computing passages (each holds its scratch memory for the whole refresh).
+constexpr size_t kMaxRefreshWorkers = 8;
 // The connection's thread is woken to read again once this few are left (and when a batch is
 // complete), not after every passage: one wake-up per 32 passages instead of one each.
 constexpr size_t kReadAgain = kReadAhead / 2;
@@ -506,7 +509,7 @@ void refresh_passages(const Call& call, sqlite3* db, const std::vector<long long
   const TrainRecogniser recogniser(*catalogue);
   PassageReader reader(call, db, &recogniser);
   BatchWriter writer(call, db, rollup);
-  const unsigned workers = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(), 8));
+  const unsigned workers = worker_count(0, kMaxRefreshWorkers);
   ComputePool pool(workers);
   size_t next = 0;  // the next passage of todo to read
   std::unique_lock<std::mutex> lock(pool.mutex);
