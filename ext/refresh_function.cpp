@@ -198,6 +198,7 @@ const char* flag_name(int bit) {
     case kFlagSaturated: return "saturated";
     case kFlagUnknownTrain: return "unknown_train";
     case kFlagTypeDisagrees: return "type_disagrees";
+    case kFlagTypeFromReport: return "type_from_report";
     default: return "no_reconstruction";
   }
 }
@@ -346,7 +347,7 @@ class BatchWriter {
       batch.saturated += m.saturated;
       batch.measured += m.c_v.has_value();
       batch.errors += !failure.empty();
-      for (int bit = 1; bit <= kFlagTypeDisagrees; bit <<= 1) {
+      for (int bit = 1; bit <= kFlagTypeFromReport; bit <<= 1) {
         if (failure.empty() && bit != kFlagFailed && (m.flags & bit)) ++batch.flags[flag_name(bit)];
       }
       if (!job.crossing_id.empty() && !job.sensor_id.empty() && job.valid_time) {

@@ -60,7 +60,8 @@ Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
   std::optional<BogiePassage> reference;
   if (!in.known_speed && in.recogniser != nullptr) {
     TrainRecognition r;
-    if (const Status s = in.recogniser->recognise(detection, r, clipping_marks(accel, fs)); !s.ok()) {
+    if (const Status s = in.recogniser->recognise(detection, r, clipping_marks(accel, fs), in.reported_train_type);
+        !s.ok()) {
       missing(m, kFlagNoAxles, s.message());
       return Status::Ok();
     }
@@ -75,6 +76,7 @@ Status compute(ConstVecRef accel, const PassageInput& in, PassageMetrics& m) {
       return Status::Ok();
     }
     if (!in.reported_train_type.empty() && r.train_type != in.reported_train_type) m.flags |= kFlagTypeDisagrees;
+    if (r.settled_by_report) m.flags |= kFlagTypeFromReport;
     m.speed = r.speed, m.vehicles = r.vehicles, m.recognition_confidence = r.confidence;
     reference = reference_bogie(r, in.recogniser->catalogue(), duration);
     if (!reference) missing(m, kFlagNoCabinCar, "the recording holds no reference bogie of a " + r.train_type);

@@ -25,7 +25,8 @@ enum PassageFlag : int {
   kFlagNoReconstruction = 64, // displacement reconstruction failed (no at-rest interval)
   kFlagFailed = 128,         // the passage could not be computed at all (the row's error says why)
   kFlagUnknownTrain = 256,   // the axles match no train type of the catalogue, or two alike: no speed
-  kFlagTypeDisagrees = 512   // the recognised type differs from the one the source reported
+  kFlagTypeDisagrees = 512,  // the recognised type differs from the one the source reported
+  kFlagTypeFromReport = 1024 // the axles fit the reported type and another equally: the report settled it
 };
 
 inline constexpr double kMinPassageSeconds = 1.0;

@@ -733,7 +733,7 @@ TrainRecogniser::TrainRecogniser(const TrainCatalogue& catalogue) : catalogue_(c
 TrainRecogniser::~TrainRecogniser() = default;
 
 Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognition& out,
-                                  const ClippingMarks& clipping) const {
+                                  const ClippingMarks& clipping, const std::string& reported_type) const {
   out = TrainRecognition();
   const std::vector<double>& clip_bursts = clipping.bursts;
   const std::vector<double>& strikes = clipping.strikes;
@@ -800,7 +800,21 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
   };
   // The vehicles in view may be, at another speed, another type's (a cut train of coaches and
   // one of freight wagons of the same proportions): ambiguous whatever the fit says.
+  // An ambiguity that only the train's type can settle is settled by the type the source reported
+  // (train-describer data), when the axles also read as that type: the signal still gives the
+  // speed, that reading's.
+  const auto settle = [&] {
+    if (reported_type.empty()) return false;
+    const auto it = std::find_if(results.begin(), results.end(),
+                                 [&](const TypeResult& r) { return catalogue.trains()[r.type].id == reported_type; });
+    if (it == results.end()) return false;
+    describe(catalogue, slots[it->type], *it, out);
+    out.axle_times = it->axle_times;
+    out.settled_by_report = true;
+    return true;
+  };
   if (const std::string other = alias_type(catalogue, slots_->aliases, slots[results[0].type], results[0]); !other.empty()) {
+    if (settle()) return Status::Ok();
     out.ambiguous = true;
     out.note = "not recognised: the vehicles in view read as " + quoted_excerpt(catalogue.trains()[results[0].type].id) +
                " at " + fmt_num(results[0].verdict.mean_speed) + " m/s are, scaled, vehicles of " + quoted_excerpt(other) +
@@ -815,6 +829,7 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     return d.type != results[0].type && std::fabs(d.speed / speed - 1) > kSpeedAgreement;
   });
   if (doubt != doubts.end()) {
+    if (settle()) return Status::Ok();
     out.ambiguous = true;
     out.note = "not recognised: the axles fit " + quoted_excerpt(catalogue.trains()[results[0].type].id) + " at " +
                fmt_num(speed) + " m/s and nearly " + quoted_excerpt(catalogue.trains()[doubt->type].id) + " at " +
@@ -822,6 +837,7 @@ Status TrainRecogniser::recognise(const DetectionSignal& signal, TrainRecognitio
     return Status::Ok();
   }
   if (results.size() > 1 && !clearly_better(results[0].verdict, results[1].verdict)) {
+    if (settle()) return Status::Ok();
     out.ambiguous = true;
     out.note = "not recognised: the axles fit both " + quoted_excerpt(catalogue.trains()[results[0].type].id) + " (RMS " +
                fmt_num(results[0].verdict.rms) + " m) and " + quoted_excerpt(catalogue.trains()[results[1].type].id) +

@@ -111,6 +111,7 @@ struct TrainRecognition {
   double confidence = 0;           // 0..1: 1 - RMS distance error over its tolerance
   double rms_error = 0;            // m, of the neighbour distances
   bool ambiguous = false;          // more than one type fits about as well
+  bool settled_by_report = false;  // it did, and the reported type (one of them) was taken
   int displaced_axles = 0;         // axles read whose pulses were displaced (times not used)
   int spurious_pulses = 0;         // weak pulses read as no axle
   bool from_strikes = false;       // read from the crossing strikes (a clipped recording's band showed none)
@@ -136,12 +137,14 @@ class TrainRecogniser {
   // as wide (a clipped impact bends the quasi-static band), and a reading is refused whose span
   // holds more bursts than kBurstsPerAxle times its axles plus kSpareBursts (each axle's impact
   // clips at most once: more bursts are axles that a band for too low a speed merged).
+  // reported_type: the train type the source reported (empty: none). When the axles fit it and
+  // another type equally (step 4's ambiguities), its reading is taken, with settled_by_report.
   // When the clipped recording's band gives no
   // reading, the axles are read from the strikes instead, with distance tolerances of the wheels'
   // landing spread (kImpactLandingSpread) and the bogie centres' scatter about the type's within
   // kImpactCentreRmsShare of theirs.
   Status recognise(const DetectionSignal& signal, TrainRecognition& out,
-                   const ClippingMarks& clipping = {}) const;
+                   const ClippingMarks& clipping = {}, const std::string& reported_type = {}) const;
   const TrainCatalogue& catalogue() const { return catalogue_; }
 
  private:

@@ -152,6 +152,33 @@ TEST(TrainRecognition, VehiclesThatAnotherTypesScaleAreAmbiguousWithoutASpeed) {
   EXPECT_NEAR(*whole.speed / p.mean_speed, 1.0, 0.01);
 }
 
+// What the axles cannot tell, the source's reported type (train-describer data) can: the cut
+// coach train reported as coaches reads as coaches at its speed, flagged as settled by the report;
+// reported as a type the axles do not read as, it stays unknown.
+TEST(TrainRecognition, TheReportedTypeSettlesWhatTheAxlesCannot) {
+  const TrainCatalogue catalogue = aliased_catalogue();
+  const synth::Passage p = test::make_passage(coach_train(false));
+  const Vec accel = test::recorded(p);
+  DetectionSignal signal;
+  ASSERT_TRUE(make_detection_signal(accel, p.fs, signal).ok());
+  const TrainRecogniser recogniser(catalogue);
+  TrainRecognition r;
+  ASSERT_TRUE(recogniser.recognise(signal, r, clipping_marks(accel, p.fs), "coaches").ok());
+  ASSERT_EQ(r.train_type, "coaches") << r.note;
+  EXPECT_TRUE(r.settled_by_report);
+  EXPECT_FALSE(r.ambiguous);
+  EXPECT_NEAR(*r.speed / p.mean_speed, 1.0, 0.01);
+  // Reported as wagons, it is the wagons' reading: their speed, three quarters of the coaches'.
+  ASSERT_TRUE(recogniser.recognise(signal, r, clipping_marks(accel, p.fs), "wagons").ok());
+  ASSERT_EQ(r.train_type, "wagons") << r.note;
+  EXPECT_TRUE(r.settled_by_report);
+  EXPECT_NEAR(*r.speed / (0.75 * p.mean_speed), 1.0, 0.01);
+  ASSERT_TRUE(recogniser.recognise(signal, r, clipping_marks(accel, p.fs), "X2").ok());
+  EXPECT_EQ(r.train_type, "unknown");
+  EXPECT_FALSE(r.speed.has_value());
+  EXPECT_FALSE(r.settled_by_report);
+}
+
 // At a crossing in the worst fixture crossing's state (VAD 131: degradation 1, UIC60, ±100 g, most
 // passages clipped), the heaviest impacts displace an axle's pulse by up to half a metre or add a
 // weak pulse beside it; the reading passes over them. Wanted: three in four X2 passages typed
