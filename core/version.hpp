@@ -6,6 +6,6 @@
 namespace railcm {
 
 inline constexpr const char* kVersion = RAILCM_VERSION;
-inline constexpr int kMethodVersion = 6;  // 6: clipped recordings read from their crossing strikes; 5: train recognition against the catalogue; 4: the detection copy at 333 Hz; 3: the two-rate integration and its f_hp search copy
+inline constexpr int kMethodVersion = 6;  // 6: clipped recordings read from their crossing strikes, the reported type settles an ambiguity; 5: train recognition against the catalogue; 4: the detection copy at 333 Hz; 3: the two-rate integration and its f_hp search copy
 
 }  // namespace railcm
