@@ -2,8 +2,9 @@
 // recognition_trial.hpp): every catalogue type --per-type times, and a third as many near misses
 // and novel trains each, synthesized with seed --seed. Prints the confusion matrix, the share
 // recognised right, the share of foreign trains read 'unknown', the worst speed error and the
-// recogniser's CPU time per passage. Asserts nothing.
-//   bench_train_recognition [--per-type N] [--seed S]
+// recogniser's CPU time per passage. --reported gives every passage the type a train describer
+// would report (fixtures/synth/recognition_trial.hpp). Asserts nothing.
+//   bench_train_recognition [--per-type N] [--seed S] [--reported]
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -15,21 +16,24 @@
 int main(int argc, char** argv) {
   int per_type = 300;
   unsigned long long seed = 1;
+  bool reported = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--per-type") && i + 1 < argc) per_type = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--reported")) reported = true;
     else {
-      std::fprintf(stderr, "usage: bench_train_recognition [--per-type N] [--seed S]\n");
+      std::fprintf(stderr, "usage: bench_train_recognition [--per-type N] [--seed S] [--reported]\n");
       return 2;
     }
   }
   const auto catalogue = railcm::ext::shipped_train_catalogue();
   railcm::synth::RecognitionTrial trial;
-  const railcm::Status s = railcm::synth::run_recognition_trial(*catalogue, per_type, seed, trial);
+  const railcm::Status s = railcm::synth::run_recognition_trial(*catalogue, per_type, seed, trial, reported);
   if (!s.ok()) {
     std::fprintf(stderr, "bench_train_recognition: %s\n", s.message().c_str());
     return 1;
   }
+  if (reported) std::printf("with the types a train describer reports\n");
   std::printf("%s", railcm::synth::confusion_table(*catalogue, trial).c_str());
   for (const std::string& miss : trial.misses) std::printf("  %s\n", miss.c_str());
   const int passages = trial.catalogue_passages + trial.foreign_passages;

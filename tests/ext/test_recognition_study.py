@@ -9,6 +9,9 @@ Asserted: no passage with a speed off by more than 1 %; at least 99 % of the for
 half of the misses trains cut before or after their locomotive whose coaches are, scaled,
 freight wagons (ambiguous by their axles alone). The test holds the unclipped share at 95 % and
 the clipped one (read from the crossing strikes) at 85 % or more so that neither can fall unseen.
+The same passages with the types a train describer reports (--reported), which settle what the
+axles cannot: 97.5 % here (98.0-98.3 % on the three seeds); held at 97 %, no wrong speed, 99 % of
+the foreign trains 'unknown'.
 The benchmarks are not built under the sanitizers: skipped there."""
 import os
 import re
@@ -29,16 +32,20 @@ def share(text, label):
     return int(m.group(1)), int(m.group(2))
 
 
+def run_bench(*extra):
+    done = subprocess.run([BENCH, "--per-type", str(PER_TYPE), "--seed", str(SEED), *extra], capture_output=True,
+                          text=True, timeout=900)
+    if done.returncode != 0:
+        raise AssertionError("bench_train_recognition failed (%d): %s" % (done.returncode, done.stderr))
+    print("\n" + done.stdout)
+    return done.stdout
+
+
 @unittest.skipUnless(os.path.exists(BENCH), "bench_train_recognition is not built (sanitized build)")
 class RecognitionStudy(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        done = subprocess.run([BENCH, "--per-type", str(PER_TYPE), "--seed", str(SEED)], capture_output=True,
-                              text=True, timeout=900)
-        if done.returncode != 0:
-            raise AssertionError("bench_train_recognition failed (%d): %s" % (done.returncode, done.stderr))
-        cls.out = done.stdout
-        print("\n" + cls.out)
+        cls.out = run_bench()
 
     def test_at_least_500_passages(self):
         catalogue = share(self.out, "catalogue trains recognised right:")[1]
@@ -63,6 +70,26 @@ class RecognitionStudy(unittest.TestCase):
         right, of = share(self.out, "  clipped recordings:                    ")
         self.assertGreater(of, 20)
         self.assertGreaterEqual(right, 0.85 * of)
+
+
+@unittest.skipUnless(os.path.exists(BENCH), "bench_train_recognition is not built (sanitized build)")
+class RecognitionStudyWithReportedTypes(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.out = run_bench("--reported")
+
+    def test_no_speed_off_by_more_than_1_percent(self):
+        m = re.search(r"; (\d+) passages beyond 1 %", self.out)
+        self.assertIsNotNone(m, self.out)
+        self.assertEqual(int(m.group(1)), 0)
+
+    def test_foreign_trains_are_unknown(self):
+        right, of = share(self.out, "foreign trains read 'unknown':")
+        self.assertGreaterEqual(right, 0.99 * of)
+
+    def test_catalogue_trains(self):
+        right, of = share(self.out, "catalogue trains recognised right:")
+        self.assertGreaterEqual(right, 0.97 * of)
 
 
 if __name__ == "__main__":
