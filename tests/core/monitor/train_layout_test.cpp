@@ -11,7 +11,7 @@
 namespace railcm {
 namespace {
 
-struct Case {
+struct LayoutCase {
   const char* name;
   bool leading;
   int coaches;
@@ -21,7 +21,7 @@ struct Case {
 };
 
 TEST(TrainLayout, CabinBogieMatchesTruth) {
-  const Case cases[] = {
+  const LayoutCase cases[] = {
       {"leading, 5 coaches", true, 5, 1.5, 1.5, 0.3, true},
       {"trailing, 5 coaches", false, 5, 1.5, 1.5, 0.3, true},
       {"leading, 3 coaches, degraded", true, 3, 1.5, 1.5, 0.8, true},
@@ -31,7 +31,7 @@ TEST(TrainLayout, CabinBogieMatchesTruth) {
   };
   uint64_t seed = 300;
   for (double kmh : {100.0, 160.0, 200.0}) {
-    for (const Case& c : cases) {
+    for (const LayoutCase& c : cases) {
       synth::PassageSpec spec;
       spec.speed = kmh * test::kKmh;
       spec.power_car_leading = c.leading;
