@@ -33,6 +33,7 @@
 #include "core/version.hpp"
 #include "ext/alert_evaluation.hpp"
 #include "ext/connection_catalogue.hpp"
+#include "ext/crossing_forecasts.hpp"
 #include "ext/functions.hpp"
 #include "ext/passage_sql.hpp"
 #include "ext/refresh_lock.hpp"
@@ -550,8 +551,9 @@ void refresh_passages(const Call& call, sqlite3* db, const std::vector<long long
   }
 }
 
-// Rolls up days found without a rollup, then evaluates the alert rules, in one transaction.
-AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
+// Rolls up days found without a rollup, evaluates the alert rules and forecasts when each rule's
+// level is reached (crossing_forecasts), in one transaction.
+AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup, long long& forecasts) {
   Transaction txn(call, db);
   // Days with passages but no rollup (metrics imported from elsewhere, or a rollup table
   // emptied by hand) are rolled up too, so that the views never miss a day.
@@ -571,6 +573,7 @@ AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
   }
   for (const auto& [crossing, sensor, day] : missing) rollup.refresh(crossing, sensor, day);
   const AlertCounts alerts = evaluate_alerts(call, db);
+  forecasts = refresh_forecasts(call, db);
   txn.commit();
   return alerts;
 }
@@ -611,6 +614,7 @@ void cm_refresh(Call& call) {
   }
   Totals totals;
   AlertCounts alerts;
+  long long forecasts = 0;
   DailyRollup rollup(call, db);
   // Ctrl-C in the shell (sqlite3_interrupt) makes the next statement fail: what the current
   // batch had written is rolled back by its Transaction, what earlier batches wrote stays, and
@@ -625,7 +629,7 @@ void cm_refresh(Call& call) {
       std::fflush(stderr);
     });
     if (terminal && !todo.empty()) std::fputc('\n', stderr);
-    alerts = finish_refresh(call, db, rollup);
+    alerts = finish_refresh(call, db, rollup, forecasts);
   } catch (const SqlError&) {
     if (!interrupted(db)) throw;
     if (terminal) std::fputc('\n', stderr);
@@ -644,8 +648,8 @@ void cm_refresh(Call& call) {
   char tail[192];
   std::snprintf(tail, sizeof tail,
                 "},\"skipped_without_recording\":%lld,\"alerts_opened\":%lld,\"alerts_closed\":%lld,"
-                "\"seconds\":%.3f}",
-                without_recording, alerts.opened, alerts.closed, seconds);
+                "\"forecasts\":%lld,\"seconds\":%.3f}",
+                without_recording, alerts.opened, alerts.closed, forecasts, seconds);
   call.result_text(json + tail);
 }
 

@@ -670,3 +670,29 @@ SELECT c.channel_id, c.name, c.kind, c.enabled, c.min_severity,
         ORDER BY o.last_attempt_at DESC LIMIT 1) AS last_error
 FROM notification_channels AS c
 ORDER BY c.channel_id;
+
+-- The forecast of when each crossing's indicator reaches each level and baseline rule's level
+-- (crossing_forecasts, written by cm_refresh(); docs/forecast.md states the model), for the
+-- crossing's primary sensor and rules that still exist. date, date_low, date_high, since and
+-- origin are Unix s (the start of a UTC day); level, value* in unit (SI, the metric's), trend* in
+-- unit per 30 d; display columns *_mm_s (c_v, peak_v), *_um (c_u, peak_u), *_m_s2 (c_a, peak_a)
+-- beside them, NULL for another metric; days_ahead from the origin to date.
+DROP VIEW IF EXISTS v_crossing_forecast;
+CREATE VIEW v_crossing_forecast AS
+SELECT f.crossing_id, f.metric, f.rule_id, f.level, f.status, f.date, f.date_low, f.date_high,
+       r.name AS rule, r.kind, f.train_type, f.unit, f.since, f.origin, f.days,
+       (f.date - f.origin) / 86400 AS days_ahead,
+       f.value, f.value_low, f.value_high, f.trend, f.trend_low, f.trend_high,
+       CASE WHEN f.metric IN ('c_v', 'peak_v') THEN f.level * 1e3 END AS level_mm_s,
+       CASE WHEN f.metric IN ('c_v', 'peak_v') THEN f.value * 1e3 END AS value_mm_s,
+       CASE WHEN f.metric IN ('c_v', 'peak_v') THEN f.trend * 1e3 END AS trend_mm_s_per_30d,
+       CASE WHEN f.metric IN ('c_u', 'peak_u') THEN f.level * 1e6 END AS level_um,
+       CASE WHEN f.metric IN ('c_u', 'peak_u') THEN f.value * 1e6 END AS value_um,
+       CASE WHEN f.metric IN ('c_u', 'peak_u') THEN f.trend * 1e6 END AS trend_um_per_30d,
+       CASE WHEN f.metric IN ('c_a', 'peak_a') THEN f.level * 1.0 END AS level_m_s2,
+       CASE WHEN f.metric IN ('c_a', 'peak_a') THEN f.value * 1.0 END AS value_m_s2,
+       CASE WHEN f.metric IN ('c_a', 'peak_a') THEN f.trend * 1.0 END AS trend_m_s2_per_30d,
+       f.sensor_id, f.computed_at
+FROM crossing_forecasts AS f
+JOIN crossings AS c ON c.crossing_id = f.crossing_id AND c.primary_sensor_id = f.sensor_id
+JOIN alert_rules AS r ON r.rule_id = f.rule_id;

@@ -2,8 +2,8 @@
 `designs` with the paper's two; a crossing names its design by foreign key (refused when the
 design is unknown, on any connection); adding a design is an INSERT, and the simulator takes a
 crossing's pads from its design row. Migrating a database made at the previous schema version
-keeps every column of every view and table it had, with the same rows (and migration 15 gives
-every alert the unit of its value)."""
+keeps every column of every view and table it had, with the same rows (and migration 16 adds
+the forecasts, which the next refresh writes)."""
 import csv
 import glob
 import json
@@ -154,6 +154,18 @@ class MigrationKeepsViewsTest(unittest.TestCase):
             "INSERT INTO alerts (rule_id, crossing_id, opened_at, value, threshold, closed_at, sensor_id) "
             "VALUES (2, 'HO 22A', %f, 90000, 86400, %f, 'HO 22A/1');"
             "INSERT INTO alert_state VALUES (%f);" % (T0 + 86400, T0, T0 + 86400, T0, T0 + 86400, T0 + 86400))
+        # Migration 15's history and notifications: a channel, an alert's events (the trigger
+        # queues them for the channel), one delivered.
+        conn.executescript(
+            "INSERT INTO notification_channels (channel_id, name, kind, url) "
+            "VALUES (1, 'hook', 'webhook', 'http://127.0.0.1:9/hook');"
+            "INSERT INTO alert_events (alert_id, kind, t, recorded_at, severity, crossing_id, sensor_id, rule_id, "
+            "alert_open, value, threshold, unit) SELECT alert_id, 'opened', opened_at, opened_at, 'warning', "
+            "crossing_id, sensor_id, rule_id, 1, value, threshold, 'm/s' FROM alerts WHERE rule_id = 1;"
+            "INSERT INTO alert_events (alert_id, kind, t, recorded_at, who, comment, severity, alert_open) "
+            "SELECT min(alert_id), 'acknowledged', %f, %f, 'maintainer', 'seen', 'warning', 1 FROM alerts;"
+            "UPDATE notification_outbox SET attempts = 1, delivered_at = %f WHERE outbox_id = 1;"
+            % (T0 + 2 * 86400, T0 + 2 * 86400, T0 + 2 * 86400))
         for k, (crossing, parameter_set) in enumerate([("HO 21B", "nominal"), ("HO 21B", "calibrated"),
                                                        ("HO 22A", "nominal")]):
             for wheel in range(3):
@@ -193,9 +205,8 @@ class MigrationKeepsViewsTest(unittest.TestCase):
             self.assertEqual(after[name], before[name], "%s changed" % name)
         self.assertEqual(conn.execute("PRAGMA foreign_key_check").fetchall(), [])
         self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
-        # Migration 15: every alert says what its value and threshold are measured in.
-        self.assertEqual(conn.execute("SELECT rule_id, unit, count(*) FROM alerts GROUP BY rule_id, unit").fetchall(),
-                         [(1, "m/s", 6), (2, "s", 1)])
+        # Migration 16: the forecasts' table, empty until the next refresh.
+        self.assertEqual(conn.execute("SELECT count(*) FROM v_crossing_forecast").fetchone()[0], 0)
         conn.close()
         print("\n  migration %d -> %d: %d views, %d rows of them, %d tables, unchanged" % (
             previous, latest, len(views), sum(len(before[v]) for v in views), len(names) - len(views)))
