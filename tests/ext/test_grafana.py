@@ -304,6 +304,25 @@ class PanelQueriesTest(unittest.TestCase):
         notes = self.results[(board, "annotation 'Interventions'", "HO 21B")][1]
         self.assertEqual([r[2] for r in notes], ["welding"])
 
+    def test_the_crossing_forecast_panel_shows_the_view(self):
+        """Each crossing's forecast panel: one row per level or baseline rule, its status and days
+        as v_crossing_forecast has them, the level in mm/s for C_v."""
+        board = "railcm-crossing.json"
+        title = "Forecast: when each level and baseline rule's level is reached (90 % interval)"
+        for crossing in self.crossings:
+            rows = self.panel(board, title, crossing)
+            expected = self.conn.execute(
+                "SELECT rule_id, status, date, date_low, date_high, level FROM v_crossing_forecast "
+                "WHERE crossing_id = ? ORDER BY rule_id", (crossing,)).fetchall()
+            self.assertTrue(expected, crossing)
+            self.assertEqual([(r["rule_id"], r["status"], r["date"], r["date_low"], r["date_high"]) for r in rows],
+                             [e[:5] for e in expected], crossing)
+            for r, e in zip(rows, expected):
+                self.assertIn(r["status"], ("reached", "forecast", "not within a year", "too little data"))
+                if e[5] is not None:
+                    self.assertAlmostEqual(r["level_display"], e[5] * 1e3, delta=1e-9 * r["level_display"])
+                    self.assertEqual(r["display_unit"], "mm/s")
+
     def test_the_alert_panels_show_the_history(self):
         board = "railcm-alerts.json"
         history = self.panel(board, "Alert history", None)
