@@ -334,7 +334,7 @@ class ReportEscapingTest(unittest.TestCase):
                 a = dict(attrs)
                 if tag == "tr" and "data-rank" in a:
                     self.crossings.append(a["data-crossing"])
-                if tag == "svg" and a.get("class") == "trend":
+                if tag == "svg" and "trend" in a.get("class", "").split():
                     self.trends.append(a["data-crossing"])
                 if tag == "body":
                     self.rendered = a.get("data-rendered")
