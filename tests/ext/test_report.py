@@ -3,7 +3,7 @@ Chromium at 420 px and at 1400 px wide (tests/ext/headless_page.py, the DevTools
 pipe); the values it plots are read back from the rendered DOM (the data-* attributes of the
 drawn SVG elements and, independently, their pixel coordinates through each chart's axis
 mapping) and compared with the database, at both widths:
-  - nothing is wider than the window, and each chart is drawn at the window's width;
+  - nothing is wider than the window (no table either), and each chart is drawn at its width;
   - the ranking rows in the order and with the C_v of v_crossing_ranking;
   - per crossing, every daily point = v_crossing_daily's c_v_median, and its drawn position;
   - the baseline rule's opening level = threshold × the median of the comparable passages of
@@ -198,6 +198,7 @@ class ReportTest(unittest.TestCase):
             self.assertLessEqual(client, width)
             self.assertGreater(client, width - 30)  # at most a scroll bar less
             self.assertLessEqual(int(body["data-scroll-width"]), client, "the page scrolls sideways")
+            self.assertEqual(int(body["data-table-overflow"]), 0, "a table scrolls sideways")
             charts = self.find("svg", "chart")
             self.assertGreater(len(charts), 12)
             for svg in charts:
