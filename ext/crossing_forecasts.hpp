@@ -1,4 +1,4 @@
-// Rewrites crossing_forecasts (migration 16): for every sensor and enabled level or baseline
+// Rewrites crossing_forecasts (migration 17): for every sensor and enabled level or baseline
 // rule, the trend of the rule's metric since the crossing's last intervention and when it
 // reaches the rule's level (core/monitor/level_crossing_forecast.hpp). Called by cm_refresh()
 // inside its transaction, after the alert rules are evaluated.

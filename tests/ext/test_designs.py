@@ -2,7 +2,7 @@
 `designs` with the paper's two; a crossing names its design by foreign key (refused when the
 design is unknown, on any connection); adding a design is an INSERT, and the simulator takes a
 crossing's pads from its design row. Migrating a database made at the previous schema version
-keeps every column of every view and table it had, with the same rows (and migration 16 adds
+keeps every column of every view and table it had, with the same rows (and migration 17 adds
 the forecasts, which the next refresh writes)."""
 import csv
 import glob
@@ -175,6 +175,15 @@ class MigrationKeepsViewsTest(unittest.TestCase):
                              (crossing, "w%d" % wheel, parameter_set, 1e5 * (1 + wheel + k), 1e-3 * (1 + wheel),
                               0.02 * (1 + wheel * wheel), 50.0 + wheel, 2e-5 * (2 + wheel), 0.01 * (1 + k + wheel),
                               5.0 + wheel * k))
+        # Migration 16's Figure 16 runs: both pad designs, three wheels each.
+        for k, pad in enumerate(("UIC60", "EV-60E")):
+            for wheel in range(3):
+                conn.execute("INSERT INTO figure16_runs (crossing_id, pad_design, wheel_id, speed, direction, q_max, peak_u, "
+                             "peak_v, peak_a, c_u, c_v, c_a, excitation, run_seconds, code_version, input_hash, params_json, "
+                             "computed_at) VALUES ('HO 21B', ?, ?, 44.4, 'facing', ?, ?, ?, ?, ?, ?, ?, 'geometry', 1.0, "
+                             "'test', 'h', '{}', ?)",
+                             (pad, "w%d" % wheel, 1e5 * (1 + wheel + k), 1e-3 * (1 + wheel), 0.02 * (1 + wheel * wheel),
+                              50.0 + wheel, 2e-5 * (2 + wheel), 0.01 * (1 + k + wheel), 5.0 + wheel * k, T0))
         conn.close()
         return previous
 
@@ -205,7 +214,7 @@ class MigrationKeepsViewsTest(unittest.TestCase):
             self.assertEqual(after[name], before[name], "%s changed" % name)
         self.assertEqual(conn.execute("PRAGMA foreign_key_check").fetchall(), [])
         self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
-        # Migration 16: the forecasts' table, empty until the next refresh.
+        # Migration 17: the forecasts' table, empty until the next refresh.
         self.assertEqual(conn.execute("SELECT count(*) FROM v_crossing_forecast").fetchone()[0], 0)
         conn.close()
         print("\n  migration %d -> %d: %d views, %d rows of them, %d tables, unchanged" % (

@@ -536,67 +536,90 @@ FROM simulated AS s
 LEFT JOIN measured AS m USING (crossing_id)
 ORDER BY s.crossing_id, s.parameter_set;
 
--- Indicators against Q_max over the reference runs (the paper's Figures 15, 16 and 23 numbers):
--- for γ = u, v, a of C_{1-0.2 m,γ} and of the peaks, the Pearson coefficient with Q_max and the
--- linear-regression mean error (mean of |Q − Q̂| / |Q̂|, Q̂ = a + b x the least-squares line of
--- Q_max on the indicator, as stats_linreg_error), per parameter set, over all crossings
+-- Indicators against Q_max over simulated runs (the paper's Figures 15, 16 and 23 numbers), per
+-- source ('reference': mbs_runs, run_set its parameter set; 'figure16': figure16_runs, run_set
+-- its pad design): for γ = u, v, a of C_{1-0.2 m,γ} and of the peaks, the Pearson coefficient
+-- with Q_max and the linear-regression mean error (mean of |Q − Q̂| / |Q̂|, Q̂ = a + b x the
+-- least-squares line of Q_max on the indicator, as stats_linreg_error), over all crossings
 -- (scope 'all', crossing_id NULL) and within each crossing (scope 'crossing'). NULL where the
 -- indicator does not vary. Written with sums, in two passes, so that it needs no extension.
 DROP VIEW IF EXISTS v_indicator_correlation;
-CREATE VIEW v_indicator_correlation AS
-WITH points AS (
-  SELECT crossing_id, parameter_set, 'peak_u' AS indicator, peak_u AS x, q_max AS y FROM mbs_runs
+DROP VIEW IF EXISTS v_figure16;
+DROP VIEW IF EXISTS v_simulated_indicator_fits;
+CREATE VIEW v_simulated_indicator_fits AS
+WITH runs AS (
+  SELECT 'reference' AS source, crossing_id, parameter_set AS run_set, q_max, peak_u, peak_v, peak_a, c_u, c_v, c_a
+  FROM mbs_runs
   UNION ALL
-  SELECT crossing_id, parameter_set, 'peak_v' AS indicator, peak_v AS x, q_max AS y FROM mbs_runs
+  SELECT 'figure16', crossing_id, pad_design, q_max, peak_u, peak_v, peak_a, c_u, c_v, c_a FROM figure16_runs
+),
+points AS (
+  SELECT source, crossing_id, run_set, 'peak_u' AS indicator, peak_u AS x, q_max AS y FROM runs
   UNION ALL
-  SELECT crossing_id, parameter_set, 'peak_a' AS indicator, peak_a AS x, q_max AS y FROM mbs_runs
+  SELECT source, crossing_id, run_set, 'peak_v' AS indicator, peak_v AS x, q_max AS y FROM runs
   UNION ALL
-  SELECT crossing_id, parameter_set, 'c_u' AS indicator, c_u AS x, q_max AS y FROM mbs_runs
+  SELECT source, crossing_id, run_set, 'peak_a' AS indicator, peak_a AS x, q_max AS y FROM runs
   UNION ALL
-  SELECT crossing_id, parameter_set, 'c_v' AS indicator, c_v AS x, q_max AS y FROM mbs_runs
+  SELECT source, crossing_id, run_set, 'c_u' AS indicator, c_u AS x, q_max AS y FROM runs
   UNION ALL
-  SELECT crossing_id, parameter_set, 'c_a' AS indicator, c_a AS x, q_max AS y FROM mbs_runs
+  SELECT source, crossing_id, run_set, 'c_v' AS indicator, c_v AS x, q_max AS y FROM runs
+  UNION ALL
+  SELECT source, crossing_id, run_set, 'c_a' AS indicator, c_a AS x, q_max AS y FROM runs
 ),
 scoped AS (
-  SELECT 'all' AS scope, NULL AS crossing_id, parameter_set, indicator, x, y FROM points
+  SELECT source, 'all' AS scope, NULL AS crossing_id, run_set, indicator, x, y FROM points
   WHERE x IS NOT NULL AND y IS NOT NULL
   UNION ALL
-  SELECT 'crossing', crossing_id, parameter_set, indicator, x, y FROM points WHERE x IS NOT NULL AND y IS NOT NULL
+  SELECT source, 'crossing', crossing_id, run_set, indicator, x, y FROM points WHERE x IS NOT NULL AND y IS NOT NULL
 ),
 means AS (
-  SELECT scope, crossing_id, parameter_set, indicator, count(*) AS n, avg(x) AS mx, avg(y) AS my
-  FROM scoped GROUP BY scope, crossing_id, parameter_set, indicator
+  SELECT source, scope, crossing_id, run_set, indicator, count(*) AS n, avg(x) AS mx, avg(y) AS my
+  FROM scoped GROUP BY source, scope, crossing_id, run_set, indicator
 ),
 moments AS (
-  SELECT s.scope, s.crossing_id, s.parameter_set, s.indicator, m.n, m.mx, m.my,
+  SELECT s.source, s.scope, s.crossing_id, s.run_set, s.indicator, m.n, m.mx, m.my,
          sum((s.x - m.mx) * (s.x - m.mx)) AS sxx, sum((s.y - m.my) * (s.y - m.my)) AS syy,
          sum((s.x - m.mx) * (s.y - m.my)) AS sxy
   FROM scoped AS s
-  JOIN means AS m ON m.scope = s.scope AND m.crossing_id IS s.crossing_id AND m.parameter_set = s.parameter_set
-                 AND m.indicator = s.indicator
-  GROUP BY s.scope, s.crossing_id, s.parameter_set, s.indicator
+  JOIN means AS m ON m.source = s.source AND m.scope = s.scope AND m.crossing_id IS s.crossing_id
+                 AND m.run_set = s.run_set AND m.indicator = s.indicator
+  GROUP BY s.source, s.scope, s.crossing_id, s.run_set, s.indicator
 ),
 fits AS (
   -- "Does not vary": a spread below 1e-9 of the mean (rounding of equal values).
   SELECT *, CASE WHEN n >= 2 AND sxx > 1e-18 * n * mx * mx THEN sxy / sxx END AS slope FROM moments
 ),
 errors AS (
-  SELECT f.scope, f.crossing_id, f.parameter_set, f.indicator,
+  SELECT f.source, f.scope, f.crossing_id, f.run_set, f.indicator,
          avg(abs(s.y - (f.my + f.slope * (s.x - f.mx))) / abs(f.my + f.slope * (s.x - f.mx))) AS mean_error
   FROM fits AS f
-  JOIN scoped AS s ON s.scope = f.scope AND s.crossing_id IS f.crossing_id AND s.parameter_set = f.parameter_set
-                  AND s.indicator = f.indicator
+  JOIN scoped AS s ON s.source = f.source AND s.scope = f.scope AND s.crossing_id IS f.crossing_id
+                  AND s.run_set = f.run_set AND s.indicator = f.indicator
   WHERE f.slope IS NOT NULL
-  GROUP BY f.scope, f.crossing_id, f.parameter_set, f.indicator
+  GROUP BY f.source, f.scope, f.crossing_id, f.run_set, f.indicator
 )
-SELECT f.scope, f.crossing_id, f.parameter_set, f.indicator, f.n,
+SELECT f.source, f.scope, f.crossing_id, f.run_set, f.indicator, f.n,
        CASE WHEN f.slope IS NOT NULL AND f.syy > 1e-18 * f.n * f.my * f.my THEN f.sxy / sqrt(f.sxx * f.syy) END AS pearson,
        e.mean_error AS linreg_mean_error,
        f.slope, f.my - f.slope * f.mx AS intercept
 FROM fits AS f
-LEFT JOIN errors AS e ON e.scope = f.scope AND e.crossing_id IS f.crossing_id AND e.parameter_set = f.parameter_set
-                     AND e.indicator = f.indicator
-ORDER BY f.scope, f.crossing_id, f.parameter_set, f.indicator;
+LEFT JOIN errors AS e ON e.source = f.source AND e.scope = f.scope AND e.crossing_id IS f.crossing_id
+                     AND e.run_set = f.run_set AND e.indicator = f.indicator;
+
+-- The reference runs' correlations (mbs_runs), per parameter set.
+CREATE VIEW v_indicator_correlation AS
+SELECT scope, crossing_id, run_set AS parameter_set, indicator, n, pearson, linreg_mean_error, slope, intercept
+FROM v_simulated_indicator_fits WHERE source = 'reference'
+ORDER BY scope, crossing_id, parameter_set, indicator;
+
+-- The paper's Figure 16 (and Figure 15, for the peaks): over the figure16_runs of all crossings,
+-- per pad design ('UIC60' stiff, 'EV-60E' soft) and indicator, Pearson with Q_max and the
+-- linear-regression mean error (Q_max in N, the indicators in m, m/s, m/s²).
+CREATE VIEW v_figure16 AS
+SELECT f.run_set AS pad_design, f.indicator, f.n, f.pearson, f.linreg_mean_error, f.slope, f.intercept
+FROM v_simulated_indicator_fits AS f
+WHERE f.source = 'figure16' AND f.scope = 'all'
+ORDER BY CASE f.run_set WHEN 'UIC60' THEN 0 ELSE 1 END, f.run_set, f.indicator;
 
 -- Every alert's events (migration 15), oldest first per alert: what happened (opened, escalated,
 -- acknowledged, commented, closed), when (time: data time for opened/escalated/closed, the

@@ -1,4 +1,4 @@
--- Migration 16: the forecast of when each crossing's indicator reaches the level of each level
+-- Migration 17: the forecast of when each crossing's indicator reaches the level of each level
 -- and baseline rule (docs/forecast.md states the model). cm_refresh() rewrites the table after
 -- evaluating the alert rules, in the same transaction, so that a dashboard's SQLite (which may
 -- lack math functions) only reads it, through v_crossing_forecast.
