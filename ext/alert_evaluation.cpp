@@ -30,9 +30,7 @@ struct Rule {
 };
 
 // Where a rule is evaluated: one sensor of one crossing.
-struct Target {
-  std::string crossing, sensor;
-};
+using Target = MonitoredSensor;
 
 std::optional<double> median(std::vector<double> v) {
   if (v.empty()) return std::nullopt;
@@ -334,18 +332,21 @@ std::vector<double> evaluation_instants(const Call& call, sqlite3* db, const std
 
 }  // namespace
 
+std::vector<MonitoredSensor> monitored_sensors(const Call& call, sqlite3* db) {
+  std::vector<MonitoredSensor> sensors;
+  Statement q(call, db, "SELECT s.crossing_id, s.sensor_id FROM sensors AS s JOIN crossings USING (crossing_id) "
+                        "ORDER BY s.crossing_id, s.sensor_id");
+  while (q.step()) {
+    sensors.push_back({reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0)),
+                       reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 1))});
+  }
+  return sensors;
+}
+
 AlertCounts evaluate_alerts(const Call& call, sqlite3* db) {
   AlertCounts counts;
   const std::vector<Rule> rules = load_rules(call, db);
-  std::vector<Target> targets;
-  {
-    Statement q(call, db, "SELECT s.crossing_id, s.sensor_id FROM sensors AS s JOIN crossings USING (crossing_id) "
-                          "ORDER BY s.crossing_id, s.sensor_id");
-    while (q.step()) {
-      targets.push_back({reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0)),
-                         reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 1))});
-    }
-  }
+  const std::vector<Target> targets = monitored_sensors(call, db);
   // Only passages within the time limits take part: a row with a time in milliseconds or
   // 1e308 is its own failure (cm_refresh flags it), never a reason to walk centuries of days.
   const std::string in_range = start_time_within_limits_sql("t_start");

@@ -6,9 +6,19 @@
 // (opened, escalated, closed: alert_events, and by its trigger notification_outbox).
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "ext/sql_function.hpp"
 
 namespace railcm::ext {
+
+// A sensor the rules are evaluated on (and forecast for), with its crossing.
+struct MonitoredSensor {
+  std::string crossing, sensor;
+};
+// Every sensor of a crossing in `crossings`, by crossing and sensor id.
+std::vector<MonitoredSensor> monitored_sensors(const Call& call, sqlite3* db);
 
 struct AlertCounts {
   long long opened = 0, closed = 0;

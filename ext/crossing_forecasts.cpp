@@ -11,6 +11,7 @@
 
 #include "core/monitor/degradation_trend.hpp"
 #include "core/monitor/level_crossing_forecast.hpp"
+#include "ext/alert_evaluation.hpp"
 #include "ext/passage_sql.hpp"
 #include "ext/sql_exec.hpp"
 
@@ -43,9 +44,7 @@ double median_of(std::vector<double> v) {  // as the alert rules take it; v not 
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-struct Target {
-  std::string crossing, sensor;
-};
+using Target = MonitoredSensor;
 
 // What a sensor's metric and train type show since the crossing's last intervention: its
 // comparable passages and the trend of their daily medians, computed once for every rule on it.
@@ -238,15 +237,7 @@ long long refresh_forecasts(const Call& call, sqlite3* db) {
                        sqlite3_column_int64(q.get(), 7)});
     }
   }
-  std::vector<Target> targets;
-  {
-    Statement q(call, db, "SELECT s.crossing_id, s.sensor_id FROM sensors AS s JOIN crossings USING (crossing_id) "
-                          "ORDER BY s.crossing_id, s.sensor_id");
-    while (q.step()) {
-      targets.push_back({reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 0)),
-                         reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 1))});
-    }
-  }
+  const std::vector<Target> targets = monitored_sensors(call, db);
   exec_or_fail(call, db, "DELETE FROM crossing_forecasts");
   ForecastWriter writer(call, db);
   long long written = 0;
