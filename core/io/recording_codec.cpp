@@ -34,83 +34,94 @@ class BitWriter {
   int used_ = 0;
 };
 
-// Reads the bit stream a word at a time (the layout is little-endian, as is this host: the codec
-// refuses to work on any other).
+// Reads the bit stream from a 64-bit buffer refilled 8 bytes at a time (the layout is
+// little-endian, as is this host: the codec refuses to work on any other). Past the end it reads
+// zeros, with which every code ends within a few bits; whether the stream held what was read is
+// asked once per block (overran), not at every read.
 class BitReader {
  public:
-  BitReader(const unsigned char* data, size_t bytes) : data_(data), bytes_(bytes) {}
-  bool bit(bool& b) {
-    uint64_t v;
-    if (!bits(1, v)) return false;
-    b = v != 0;
-    return true;
+  BitReader(const unsigned char* data, size_t bytes) : data_(data), bytes_(bytes) { refill(); }
+  // count <= 56 (what a refill leaves at least).
+  uint64_t bits(int count) {
+    if (count_ < count) refill();
+    const uint64_t v = buffer_ & ((uint64_t{1} << count) - 1);
+    drop(count);
+    return v;
   }
-  bool bits(int count, uint64_t& v) {  // count <= 64
-    if (pos_ + static_cast<size_t>(count) > 8 * bytes_) return false;
-    if (count > kWord) {
-      uint64_t low = 0, high = 0;
-      bits(32, low), bits(count - 32, high);
-      v = low | high << 32;
-      return true;
-    }
-    v = count == 0 ? 0 : peek() & (~uint64_t{0} >> (64 - count));
-    pos_ += static_cast<size_t>(count);
-    return true;
-  }
-  // Ones up to and with the zero that ends them, or exactly `limit` ones when there are as many.
-  bool unary(uint64_t limit, uint64_t& ones) {
-    ones = 0;
-    for (;;) {
-      const size_t left = 8 * bytes_ - pos_;
-      if (left == 0) return false;
-      const int valid = static_cast<int>(std::min<size_t>(kWord, left));
-      const int run = std::min(std::countr_one(peek()), valid);
-      if (ones + static_cast<uint64_t>(run) >= limit) {
-        pos_ += static_cast<size_t>(limit - ones);
-        ones = limit;
-        return true;
+  // m Rice codes of parameter p (<= kMaxRiceParameter) into z, escapes included; false only when
+  // an escape states a length over 64 bits. A refill leaves at least 56 bits, which hold one code
+  // (quotient + 1 + p <= 56) or, for p <= 12, two.
+  bool rice(int p, size_t m, uint64_t* z) {
+    const uint64_t low = (uint64_t{1} << p) - 1;
+    const size_t every = p <= 12 ? 1 : 0;  // refill before every code (0) or every other (1)
+    // The state in locals: stores to z (uint64_t too) could alias the members.
+    uint64_t buffer = buffer_;
+    int count = count_;
+    size_t at = at_;
+    for (size_t j = 0; j < m; ++j) {
+      if ((j & every) == 0) refill(buffer, count, at);
+      const int quotient = std::countr_one(buffer);
+      if (quotient >= kRiceEscape) {
+        buffer_ = buffer, count_ = count, at_ = at;
+        if (!escape(z[j])) return false;
+        buffer = buffer_, count = count_, at = at_;
+        refill(buffer, count, at);
+        continue;
       }
-      ones += static_cast<uint64_t>(run);
-      pos_ += static_cast<size_t>(run);
-      if (run < valid) {
-        ++pos_;  // the zero
-        return true;
-      }
+      z[j] = static_cast<uint64_t>(quotient) << p | ((buffer >> (quotient + 1)) & low);
+      buffer >>= quotient + 1 + p;
+      count -= quotient + 1 + p;
     }
-  }
-  bool byte(uint8_t& b) {
-    align();
-    if (pos_ / 8 >= bytes_) return false;
-    b = data_[pos_ / 8];
-    pos_ += 8;
+    buffer_ = buffer, count_ = count, at_ = at;
     return true;
   }
-  bool varint(uint64_t& v) {
-    align();
-    v = 0;
-    for (int shift = 0; shift < 64; shift += 7) {
-      uint8_t c;
-      if (!byte(c)) return false;
-      v |= static_cast<uint64_t>(c & 0x7Fu) << shift;
-      if ((c & 0x80u) == 0) return true;
-    }
-    return false;
-  }
+  // Whether more bits were read than the stream holds.
+  bool overran() const { return 8 * at_ - static_cast<size_t>(count_) > 8 * bytes_; }
 
  private:
-  static constexpr int kWord = 56;  // bits a peek() holds whatever the position within its byte
-  void align() { pos_ = (pos_ + 7) & ~size_t{7}; }
-  // The bits from pos_ on (zeros past the end).
-  uint64_t peek() const {
-    const size_t at = pos_ / 8;
+  void drop(int count) { buffer_ >>= count, count_ -= count; }
+  // An escaped value: kRiceEscape ones, its bit length, its bits.
+  bool escape(uint64_t& z) {
+    drop(kRiceEscape);
+    const int length = static_cast<int>(bits(kEscapeLengthBits));
+    if (length > 64) return false;
+    const int low = std::min(length, 32);
+    z = bits(low);
+    z |= bits(length - low) << low;
+    return true;
+  }
+  // Tops the buffer up to 56 to 63 bits. The bits above count_ are the stream's next ones (or
+  // zeros): OR-ing them in again is harmless.
+  void refill() { refill(buffer_, count_, at_); }
+  void refill(uint64_t& buffer, int& count, size_t& at) const {
     uint64_t w = 0;
-    std::memcpy(&w, data_ + at, std::min<size_t>(8, bytes_ - at));
-    return w >> (pos_ % 8);
+    if (at + 8 <= bytes_) {
+      std::memcpy(&w, data_ + at, 8);
+    } else if (at < bytes_) {
+      std::memcpy(&w, data_ + at, bytes_ - at);
+    }
+    buffer |= w << count;
+    at += static_cast<size_t>(63 - count) >> 3;
+    count |= 56;
   }
 
   const unsigned char* data_;
-  size_t bytes_, pos_ = 0;
+  size_t bytes_, at_ = 0;  // at_: the next byte to load
+  uint64_t buffer_ = 0;
+  int count_ = 0;          // bits of the stream in buffer_
 };
+
+// A zigzag LEB128 varint of at most 10 bytes at data[at], moving at past it.
+bool read_varint(const unsigned char* data, size_t bytes, size_t& at, uint64_t& v) {
+  v = 0;
+  for (int shift = 0; shift < 64; shift += 7) {
+    if (at >= bytes) return false;
+    const uint8_t c = data[at++];
+    v |= static_cast<uint64_t>(c & 0x7Fu) << shift;
+    if ((c & 0x80u) == 0) return true;
+  }
+  return false;
+}
 
 void put_varint(std::string& out, uint64_t v) {
   while (v >= 0x80) out.push_back(static_cast<char>((v & 0x7F) | 0x80)), v >>= 7;
@@ -146,19 +157,6 @@ void put_rice(BitWriter& w, uint64_t z, int p) {
   for (uint64_t i = 0; i < quotient; ++i) w.bit(true);
   w.bit(false);
   w.bits(z, p);
-}
-
-bool get_rice(BitReader& r, int p, uint64_t& z) {
-  uint64_t quotient;
-  if (!r.unary(static_cast<uint64_t>(kRiceEscape), quotient)) return false;
-  if (quotient == static_cast<uint64_t>(kRiceEscape)) {
-    uint64_t length;
-    return r.bits(kEscapeLengthBits, length) && length <= 64 && r.bits(static_cast<int>(length), z);
-  }
-  uint64_t low;
-  if (!r.bits(p, low)) return false;
-  z = (quotient << p) | low;
-  return true;
 }
 
 // The quantum the samples are whole multiples of (0 when there is no step): the smallest step
@@ -270,8 +268,97 @@ std::string encode_recording(const std::vector<float>& samples) {
     }
     if (out.size() >= raw.size()) return raw;
   }
+  // The coded form only if it gives the samples back bit for bit.
+  std::vector<float> back;
+  if (!decode_recording(out.data(), out.size(), n, back).ok() || std::memcmp(back.data(), samples.data(), 4 * n) != 0) {
+    return raw;
+  }
   return out;
 }
+
+namespace {
+
+// Sample i of a block: the float32 nearest to k × q, moved by the correction's float32 steps.
+// False when k, or the sample made, is out of bounds.
+bool make_sample(int64_t k, uint64_t fix, double q, float& out) {
+  if (k > kMaxQuantaMagnitude || k < -kMaxQuantaMagnitude) return false;
+  const int64_t bits = static_cast<int64_t>(static_cast<int32_t>(float_bits(sample_of(k, q)))) + unzigzag(fix);
+  if (bits < std::numeric_limits<int32_t>::min() || bits > std::numeric_limits<int32_t>::max()) return false;
+  out = std::bit_cast<float>(static_cast<uint32_t>(static_cast<int32_t>(bits)));
+  return std::isfinite(out);
+}
+
+// The first j whose step z[j] or sum k_j lies out of bounds, k_before being k_(j-1) of the
+// first; m when none does.
+size_t first_out_of_bounds(const uint64_t* z, size_t m, int64_t k) {
+  for (size_t j = 0; j < m; ++j) {
+    const int64_t step = unzigzag(z[j]);
+    if (step > 2 * kMaxQuantaMagnitude || step < -2 * kMaxQuantaMagnitude) return j;
+    k += step;
+    if (k > kMaxQuantaMagnitude || k < -kMaxQuantaMagnitude) return j;
+  }
+  return m;
+}
+
+// Decodes the block of m samples from out[b] on, k_(b-1) in k; returns the index of the first
+// bad sample (the block's first when the stream ends inside it), or b + m when all are good.
+size_t decode_block(BitReader& reader, size_t b, size_t m, double q, int64_t& k, float* out) {
+  const int pd = static_cast<int>(reader.bits(kParameterBits));
+  const bool fixes = reader.bits(1) != 0;
+  if (pd > kMaxRiceParameter) return b;
+  uint64_t z[kCodecBlock];
+  int64_t ks[kCodecBlock];
+  if (!reader.rice(pd, m, z)) return b;
+  // k_i = k_(i-1) + d_i. Steps below 2^40 in magnitude (all of a converter's) cannot overflow
+  // within a block; then only the sums are bounded. Anything else is checked one by one.
+  uint64_t large = 0;
+  for (size_t j = 0; j < m; ++j) large |= z[j] >> 41;
+  if (large != 0) {
+    if (const size_t j = first_out_of_bounds(z, m, k); j < m) return b + j;
+  }
+  // The sums, bounded, and the samples k × q they make, finite, in one pass.
+  uint64_t outside = 0;
+  uint32_t non_finite = 0;
+  for (size_t j = 0; j < m; ++j) {
+    k = static_cast<int64_t>(static_cast<uint64_t>(k) + static_cast<uint64_t>(unzigzag(z[j])));
+    ks[j] = k;
+    outside |= (static_cast<uint64_t>(k) + static_cast<uint64_t>(kMaxQuantaMagnitude)) >> 41;
+    out[b + j] = sample_of(k, q);
+    non_finite |= (~float_bits(out[b + j]) & 0x7F800000u) == 0 ? 1u : 0u;
+  }
+  if (outside != 0) {
+    if (const size_t j = first_out_of_bounds(z, m, ks[0] - unzigzag(z[0])); j < m) return b + j;
+  }
+  const bool finite = non_finite == 0;
+  if (!fixes) {
+    if (finite) return reader.overran() ? b : b + m;
+    for (size_t j = 0; j < m; ++j) {
+      if (!std::isfinite(out[b + j])) return b + j;
+    }
+    return b;
+  }
+  const int pf = static_cast<int>(reader.bits(kParameterBits));
+  if (pf > kMaxRiceParameter || !reader.rice(pf, m, z)) return b;
+  // Each sample moved by its correction's float32 steps (summed without overflow), then the
+  // bits checked to be an int32's and the sample finite.
+  uint64_t bad = 0;
+  for (size_t j = 0; j < m; ++j) {
+    const uint64_t bits = static_cast<uint64_t>(static_cast<int64_t>(static_cast<int32_t>(float_bits(out[b + j])))) +
+                          static_cast<uint64_t>(unzigzag(z[j]));
+    bad |= (bits + (uint64_t{1} << 31)) >> 32;
+    const uint32_t moved = static_cast<uint32_t>(bits);
+    bad |= (~moved & 0x7F800000u) == 0 ? 1u : 0u;
+    out[b + j] = std::bit_cast<float>(moved);
+  }
+  if (bad != 0) {
+    for (size_t j = 0; j < m; ++j) {
+      if (!make_sample(ks[j], z[j], q, out[b + j])) return b + j;
+    }
+  }
+  return reader.overran() ? b : b + m;
+}
+
+}  // namespace
 
 Status decode_recording(const void* data, size_t bytes, size_t max_samples, std::vector<float>& out) {
   out.clear();
@@ -292,43 +379,22 @@ Status decode_recording(const void* data, size_t bytes, size_t max_samples, std:
                          std::to_string(max_samples));
   }
   if (!(q > 0) || !std::isfinite(q)) return Status::Error("coded recording's quantum is not a finite number > 0");
-  BitReader reader(p + kCodecHeaderBytes, bytes - kCodecHeaderBytes);
   const auto corrupt = [&](size_t i) {
     out.clear();
     return Status::Error("coded recording is corrupt at sample " + std::to_string(i));
   };
-  std::vector<int64_t> k(n);
+  size_t at = kCodecHeaderBytes;
   uint64_t z0, f0;
-  if (!reader.varint(z0) || !reader.varint(f0)) return corrupt(0);
-  k[0] = unzigzag(z0);
+  if (!read_varint(p, bytes, at, z0) || !read_varint(p, bytes, at, f0)) return corrupt(0);
+  if (z0 > 2 * static_cast<uint64_t>(kMaxQuantaMagnitude)) return corrupt(0);
+  int64_t k = unzigzag(z0);
   out.resize(n);
-  const auto sample = [&](size_t i, uint64_t fix) {
-    if (std::llabs(k[i]) > kMaxQuantaMagnitude) return false;
-    const int64_t bits = static_cast<int64_t>(static_cast<int32_t>(float_bits(sample_of(k[i], q)))) + unzigzag(fix);
-    if (bits < std::numeric_limits<int32_t>::min() || bits > std::numeric_limits<int32_t>::max()) return false;
-    out[i] = std::bit_cast<float>(static_cast<uint32_t>(static_cast<int32_t>(bits)));
-    return std::isfinite(out[i]);
-  };
-  if (!sample(0, f0)) return corrupt(0);
+  if (!make_sample(k, f0, q, out[0])) return corrupt(0);
+  BitReader reader(p + at, bytes - at);
   for (size_t b = 1; b < n; b += kCodecBlock) {
     const size_t m = std::min(kCodecBlock, static_cast<size_t>(n) - b);
-    uint64_t pd, pf = 0;
-    bool fixes;
-    if (!reader.bits(kParameterBits, pd) || pd > kMaxRiceParameter || !reader.bit(fixes)) return corrupt(b);
-    for (size_t i = b; i < b + m; ++i) {
-      uint64_t zd;
-      if (!get_rice(reader, static_cast<int>(pd), zd)) return corrupt(i);
-      // k_i = k_(i-1) + d_i, every term bounded so that nothing overflows.
-      const int64_t step = unzigzag(zd);
-      if (std::llabs(step) > 2 * kMaxQuantaMagnitude) return corrupt(i);
-      k[i] = k[i - 1] + step;
-    }
-    if (fixes && (!reader.bits(kParameterBits, pf) || pf > kMaxRiceParameter)) return corrupt(b);
-    for (size_t i = b; i < b + m; ++i) {
-      uint64_t fix = 0;
-      if (fixes && !get_rice(reader, static_cast<int>(pf), fix)) return corrupt(i);
-      if (!sample(i, fix)) return corrupt(i);
-    }
+    const size_t bad = decode_block(reader, b, m, q, k, out.data());
+    if (bad != b + m) return corrupt(bad);
   }
   return Status::Ok();
 }

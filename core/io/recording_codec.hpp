@@ -20,7 +20,11 @@
 //               padded with zeros. The corrections are what keeps any recording exact: they are
 //               0 for a converter's samples once q is its step.
 // The decoder trusts nothing: every count, length, parameter and value is checked, and a
-// recording decodes to at most the sample limit it is given.
+// recording decodes to at most the sample limit it is given. It reads the bit stream from a
+// 64-bit buffer (a block's Rice codes in one loop, without a bounds check per read: past the end
+// it reads zeros, and whether the stream held the block is checked once the block is read), so a
+// corrupt recording is reported at its first bad sample, or at the first sample of the block in
+// which its stream ends or a parameter is out of range.
 #pragma once
 
 #include <cstddef>
