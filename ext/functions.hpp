@@ -16,6 +16,8 @@ const std::vector<AggregateFunction>& stats_aggregate_functions();
 const std::vector<ScalarFunction>& migrate_functions();
 const std::vector<ScalarFunction>& refresh_functions();
 const std::vector<ScalarFunction>& retention_functions();
+const std::vector<ScalarFunction>& compress_functions();
+const std::vector<ScalarFunction>& archive_functions();
 const std::vector<ScalarFunction>& alert_functions();
 const std::vector<ScalarFunction>& mbs_scalar_functions();
 const std::vector<TableFunction>& mbs_table_functions();

@@ -73,7 +73,8 @@ Refusal register_all(sqlite3* db) {
                             &geo_scalar_functions(), &alert_functions()}) {
     if (const Refusal r = register_scalars(db, *table); r.code != SQLITE_OK) return r;
   }
-  for (const auto* table : {&reference_functions(), &request_functions(), &calibrate_functions()}) {
+  for (const auto* table : {&reference_functions(), &request_functions(), &calibrate_functions(), &compress_functions(),
+                            &archive_functions()}) {
     if (const Refusal r = register_scalars(db, *table); r.code != SQLITE_OK) return r;
   }
   for (const auto* table : {&ts_table_functions(), &cm_table_functions(), &mbs_table_functions(),

@@ -39,6 +39,8 @@ INSERT INTO expected_function VALUES
   ('railcm_migrate', 's', 0, 'direct'),
   ('cm_refresh', 's', 0, 'direct'), ('cm_refresh', 's', 1, 'direct'),
   ('cm_retention', 's', 0, 'direct'), ('cm_retention', 's', 1, 'direct'),
+  ('cm_compress', 's', 0, 'direct'), ('cm_compress', 's', 1, 'direct'),
+  ('cm_archive', 's', 1, 'direct'), ('cm_restore', 's', 1, 'direct'),
   ('cm_alert_ack', 's', 2, 'direct'), ('cm_alert_ack', 's', 3, 'direct'),
   ('cm_alert_comment', 's', 3, 'direct'),
   ('mbs_summary', 's', 1, 'direct'),

@@ -166,13 +166,28 @@ class IngestTest(unittest.TestCase):
         self.assertIn("missing.f32 (manifest line 8): no such file", done.stderr)
         self.assertIn("7 rows: 3 imported, 0 already present, 4 refused", done.stderr)
         conn = sqlite3.connect(self.db)
-        rows = conn.execute("SELECT t_start, accel FROM passages ORDER BY t_start").fetchall()
+        conn.enable_load_extension(True)
+        conn.load_extension(EXT)
+        rows = conn.execute("SELECT t_start, ts_slice(accel, 1, 0, 1e9), substr(accel, 1, 4) = x'4352C07F', "
+                            "length(accel) FROM passages ORDER BY t_start").fetchall()
         conn.close()
         self.assertEqual([r[0] for r in rows], [T0, T0 + 600, T0 + 1200], "nothing of a bad file stays behind")
-        for t, blob in rows:
+        for t, blob, coded, size in rows:
             values = np.frombuffer(blob, "<f4")
             tolerance = 0.005 + 1e-6 if t == T0 + 1200 else 1e-6  # int16 quantisation at 0.01 m/s² per count
             np.testing.assert_allclose(values, self.signal, atol=tolerance * 3)
+        # The int16 file's counts are stored coded, smaller, the same samples bit for bit.
+        self.assertEqual(rows[2][2], 1)
+        self.assertLess(rows[2][3] * 2, len(rows[2][1]))
+        raw = os.path.join(self.tmp, "raw.db")
+        subprocess.run(["sqlite3", "-bail", raw, ".load " + EXT[:-3], ".read " + os.path.join(SOURCE_DIR, "sql", "schema.sql"),
+                        "INSERT INTO crossings (crossing_id, line_speed) VALUES ('X 1', 44.4)"],
+                       check=True, capture_output=True)
+        self.assertEqual(self.ingest(db=raw, extra=("--raw",)).returncode, 1)
+        conn = sqlite3.connect(raw)
+        stored = conn.execute("SELECT accel FROM passages ORDER BY t_start").fetchall()
+        conn.close()
+        self.assertEqual([b for (b,) in stored], [b for _, b, _, _ in rows])  # float32, the same bytes
 
     def test_reimport_changes_nothing(self):
         self.ingest()

@@ -101,6 +101,24 @@ class RefreshFuzz(unittest.TestCase):
             known = [number(None) if rng.random() < 0.15 else None for _ in range(3)]
             conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel, known_speed, known_t0, known_t1) "
                          "VALUES ('F', ?, ?, ?, ?, ?, ?)", (start_time(k), fs, accel(), *known))
+        # Coded recordings (ts_encode of real passages): whole, with bytes changed past the magic,
+        # or cut short. A tampered one that does not decode is that passage's error.
+        conn.enable_load_extension(True)
+        conn.load_extension(EXT)
+        coded_whole = 0
+        for k in range(n, n + 60):
+            coded = bytearray(conn.execute("SELECT ts_encode(?)", (real[k % len(real)],)).fetchone()[0])
+            assert coded[:4] == b"\x43\x52\xc0\x7f", "a real passage is stored coded"
+            if k % 3 == 0:
+                coded_whole += 1
+            elif k % 3 == 1:
+                for at in rng.integers(4, len(coded), int(rng.integers(1, 9))):
+                    coded[at] = int(rng.integers(0, 256))
+            else:
+                coded = coded[:int(rng.integers(4, len(coded)))]
+            conn.execute("INSERT INTO passages (crossing_id, t_start, fs, accel) VALUES ('F', ?, 2000, ?)",
+                         (1767225600 + 600 * k, bytes(coded)))
+        n += 60
         conn.commit()
         conn.close()
 
@@ -126,6 +144,13 @@ class RefreshFuzz(unittest.TestCase):
         self.assertLessEqual(until, 1767225600 + 600 * n)
         self.assertEqual(summary["errors"], errors, summary)
         measured = conn.execute("SELECT count(c_v) FROM passage_metrics").fetchone()[0]
+        coded = conn.execute("SELECT count(*), count(m.error), sum(m.error LIKE '%coded recording%') "
+                             "FROM passages AS p JOIN passage_metrics AS m USING (passage_id) "
+                             "WHERE substr(p.accel, 1, 4) = x'4352C07F'").fetchone()
+        # The whole ones (inserted k = passage_id - 1 with k % 3 == 0) decode: none fails.
+        whole = conn.execute("SELECT count(*), count(m.c_v) FROM passages AS p JOIN passage_metrics AS m "
+                             "USING (passage_id) WHERE p.passage_id > ? AND (p.passage_id - 1) % 3 = 0 "
+                             "AND m.error IS NULL", (n - 60,)).fetchone()
         conn.close()
         self.assertEqual(rows, (n, n))
         self.assertEqual(missing, 0)
@@ -134,6 +159,13 @@ class RefreshFuzz(unittest.TestCase):
         # Both outcomes: garbage refused with a note, and real passages measured.
         self.assertGreater(errors, 20, summary)
         self.assertGreater(measured, 5, summary)
+        # Coded: every one has its row; the cut and tampered ones that do not decode are flagged
+        # by their recording (a cut that drops only padding, or an edit that keeps the stream
+        # well-formed, decodes), and the whole ones are measured.
+        self.assertEqual(coded[0], 60)
+        self.assertGreaterEqual(coded[2], 20, coded)
+        self.assertEqual(whole[0], coded_whole, whole)
+        self.assertGreater(whole[1], coded_whole // 2, whole)
         rc, out, err = refresh(db)
         self.assertEqual(rc, 0, err[-3000:])
         self.assertEqual(json.loads(out)["done"], 0)

@@ -1,12 +1,15 @@
-"""Retention (cm_retention, migration 12): a recording dropped by a policy leaves its passage's
-row, metrics, rollups and alert evidence as they were: every view and alert episode is the same
-after a retention run; the recordings the policy keeps (younger than keep_days, inside an alert
-episode, the 20 closest to line speed per crossing and month, around an intervention) are still
-there; a dry run changes nothing; a rerun drops nothing more; SIGKILL during the run leaves an
-intact database that a rerun finishes to the same state; the freed pages go back to the file
-system; a refresh by a newer method skips the passages whose recording is gone and says so.
-Metrics are written directly (method version current), as in test_alerts, so that only
-retention is under test."""
+"""Retention, compression and archives (cm_retention, migration 12; cm_compress, cm_archive,
+cm_restore, migration 16): a recording dropped by a policy, re-encoded or moved to an archive
+leaves its passage's row, metrics, rollups and alert evidence as they were: every view and alert
+episode is the same after a retention run, after the compression (and a retention run on the
+compressed recordings) and after archiving and restoring; the recordings the policy keeps
+(younger than keep_days, inside an alert episode, the 20 closest to line speed per crossing and
+month, around an intervention) are still there, and every recording decodes to its samples bit
+for bit; a dry run changes nothing; a rerun does nothing more; SIGKILL during retention,
+compression or archiving leaves intact files, nothing half-done, and a rerun finishes the job;
+the freed pages go back to the file system; a refresh by a newer method skips the passages whose
+recording is gone and says so. Metrics are written directly (method version current), as in
+test_alerts, so that only the storage of recordings is under test."""
 import json
 import os
 import random
@@ -25,6 +28,7 @@ T0 = 1767225600.0  # 2026-01-01T00:00:00Z
 DAYS = 70
 PER_DAY = 8
 SAMPLES = 2000  # 8 KB recordings: enough for freed pages to show
+STEP = 2 * 16 * 9.80665 / 2 ** 16
 
 
 def method_version():
@@ -45,6 +49,23 @@ def views(db):
     out["alerts"] = conn.execute("SELECT * FROM alerts ORDER BY alert_id").fetchall()
     out["crossing_daily"] = conn.execute("SELECT * FROM crossing_daily ORDER BY crossing_id, day").fetchall()
     out["passage_metrics"] = conn.execute("SELECT * FROM passage_metrics ORDER BY passage_id").fetchall()
+    conn.close()
+    return out
+
+
+def recordings(db):
+    """Every passage's samples as float32 bytes (NULL when it has none), whatever their coding."""
+    conn = sqlite3.connect(db)
+    conn.enable_load_extension(True)
+    conn.load_extension(EXT)
+    out = conn.execute("SELECT passage_id, ts_slice(accel, 1, 0, 1e9) FROM passages ORDER BY passage_id").fetchall()
+    conn.close()
+    return out
+
+
+def stored_bytes(db):
+    conn = sqlite3.connect(db)
+    out = conn.execute("SELECT sum(length(accel)) FROM passages").fetchone()[0]
     conn.close()
     return out
 
@@ -81,7 +102,8 @@ class RetentionTest(unittest.TestCase):
                     c_v = 5e-3 * (1 + rng.gauss(0, 0.08))
                     if crossing == "DEGRADING" and 15 <= day < 45:
                         c_v *= 1 + 1.4 * (day - 15) / 30
-                    accel = noise.normal(0, 1, SAMPLES).astype("<f4").tobytes()
+                    # A 16-bit logger's steps over +-16 g, as loggers (and the synthesizer) store them.
+                    accel = (np.round(noise.normal(0, 1, SAMPLES) / STEP) * STEP).astype("<f4").tobytes()
                     conn.execute("INSERT INTO passages (passage_id, crossing_id, t_start, fs, accel) "
                                  "VALUES (?, ?, ?, 2000, ?)", (pid, crossing, t, accel))
                     conn.execute("INSERT INTO passage_metrics (passage_id, method_version, train_type, saturated, "
@@ -115,9 +137,12 @@ class RetentionTest(unittest.TestCase):
 
     def retention(self, db, **options):
         options.setdefault("now", self.now)
-        done = shell(db, "SELECT cm_retention('%s')" % json.dumps(options))
+        return self.procedure(db, "SELECT cm_retention('%s')" % json.dumps(options))
+
+    def procedure(self, db, *commands):
+        done = shell(db, *commands)
         self.assertEqual(done.returncode, 0, done.stderr)
-        return json.loads(done.stdout)
+        return json.loads(done.stdout.strip().splitlines()[-1])
 
     def test_views_and_alerts_survive_and_the_policy_keeps_what_explains(self):
         db = self.copy("policy.db")
@@ -212,6 +237,163 @@ class RetentionTest(unittest.TestCase):
         self.assertEqual(views(db), self.before)
         self.assertGreater(kills, 2)
         print("\n  retention SIGKILLs: %d, %d inside a write transaction; rerun equal" % (kills, inside))
+
+    def test_compression_keeps_every_view_alert_and_sample(self):
+        db = self.copy("compress.db")
+        samples = recordings(self.db)
+        raw_bytes = stored_bytes(db)
+        dry = self.procedure(db, "SELECT cm_compress('{\"dry_run\": true}')")
+        self.assertEqual(stored_bytes(db), raw_bytes)
+        summary = self.procedure(db, "SELECT cm_compress('{\"batch_size\": 64}')")
+        self.assertEqual((summary["compressed"], summary["already_coded"]), (self.passages, 0))
+        self.assertEqual((dry["compressed"], dry["bytes_after"]), (summary["compressed"], summary["bytes_after"]))
+        self.assertEqual(stored_bytes(db), summary["bytes_after"])
+        self.assertEqual(recordings(db), samples)
+        self.assertEqual(views(db), self.before)
+        self.assertGreater(summary["freed_pages"], 0)
+        ratio = raw_bytes / stored_bytes(db)
+        self.assertGreaterEqual(ratio, 2.0)
+        again = self.procedure(db, "SELECT cm_compress()")
+        self.assertEqual((again["compressed"], again["already_coded"]), (0, self.passages))
+        # A retention run on the coded recordings: the views stay, the kept recordings read as before.
+        dropped = self.retention(db, keep_days=30)["dropped"]
+        self.assertGreater(dropped, 0)
+        self.assertEqual(views(db), self.before)
+        kept = [row for row in recordings(db) if row[1] is not None]
+        self.assertEqual(len(kept), self.passages - dropped)
+        self.assertLessEqual(set(kept), set(samples))
+        # A new recording (other samples) still makes the passage's metrics stale.
+        conn = sqlite3.connect(db)
+        pid = kept[-1][0]
+        conn.execute("UPDATE passages SET accel = ? WHERE passage_id = ?", (bytes(8000), pid))
+        conn.commit()
+        self.assertEqual(conn.execute("SELECT count(*) FROM passage_metrics WHERE passage_id = ?", (pid,)).fetchone(),
+                         (0,))
+        self.assertEqual(conn.execute("SELECT count(*) FROM recording_rewrites").fetchone(), (0,))
+        conn.close()
+        print("\n  cm_compress: %d recordings %.2f x smaller; views, alerts and samples unchanged, also after "
+              "retention" % (summary["compressed"], ratio))
+
+    def test_killed_compression_leaves_an_intact_database_that_a_rerun_finishes(self):
+        db = self.copy("compress-killed.db")
+        samples = recordings(self.db)
+        start = lambda: subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3],
+                                          "SELECT cm_compress('{\"batch_size\": 5}')"],
+                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        kills, inside = kill_at_seeded_moments(start, db + "-shm", 2512, 8, lambda: 0.3)
+        conn = sqlite3.connect(db)
+        self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        coded = conn.execute("SELECT count(*) FROM passages WHERE substr(accel, 1, 4) = x'4352C07F'").fetchone()[0]
+        conn.close()
+        # Nothing half-done: every recording is its samples (raw or coded), every metric is there.
+        self.assertEqual(recordings(db), samples)
+        self.assertEqual(views(db), self.before)
+        summary = self.procedure(db, "SELECT cm_compress()")
+        self.assertEqual((summary["compressed"], summary["already_coded"]), (self.passages - coded, coded))
+        self.assertEqual(recordings(db), samples)
+        self.assertEqual(views(db), self.before)
+        self.assertGreater(kills, 2)
+        print("\n  cm_compress SIGKILLs: %d, %d inside a write transaction, %d coded before the rerun; rerun equal"
+              % (kills, inside, coded))
+
+    def archive_call(self, db, archive, function, **options):
+        options.setdefault("archive", "archive")
+        return self.procedure(db, "ATTACH '%s' AS archive" % archive, "SELECT %s('%s')" % (function, json.dumps(options)))
+
+    def archived_state(self, db, archive, cut):
+        """Per passage before cut: (passage_id, where its recording is, its samples), checked to be
+        in exactly one consistent place: stored in the main file, or dropped there with an
+        archived_recordings row and the same bytes in the archive."""
+        conn = sqlite3.connect(db)
+        conn.enable_load_extension(True)
+        conn.load_extension(EXT)
+        conn.execute("ATTACH ? AS archive", (archive,))
+        has_archive = conn.execute("SELECT count(*) FROM archive.sqlite_schema WHERE name = 'recordings'").fetchone()[0]
+        rows = conn.execute(
+            "SELECT p.passage_id, p.recording_state, ts_slice(p.accel, 1, 0, 1e9), a.bytes, %s "
+            "FROM passages AS p LEFT JOIN archived_recordings AS a USING (passage_id) %s WHERE p.t_start < ? "
+            "ORDER BY p.passage_id" % (("ts_slice(r.accel, 1, 0, 1e9), length(r.accel)", "LEFT JOIN archive.recordings "
+                                        "AS r USING (passage_id)") if has_archive else ("NULL, NULL", "")),
+            (cut,)).fetchall()
+        self.assertEqual(conn.execute("PRAGMA archive.integrity_check").fetchone()[0], "ok")
+        conn.close()
+        out = []
+        for pid, state, main, size, copy, copy_bytes in rows:
+            if state == "stored":
+                self.assertIsNone(size, pid)
+                out.append((pid, "main", main))
+            else:
+                self.assertEqual((state, size), ("dropped", copy_bytes), pid)
+                out.append((pid, "archive", copy))
+        return out
+
+    def test_archive_moves_a_period_and_restore_brings_it_back(self):
+        db = self.copy("archived.db")
+        archive = os.path.join(self.tmp, "archive-moved.db")
+        cut = T0 + 30 * DAY
+        samples = dict(recordings(self.db))
+        summary = self.archive_call(db, archive, "cm_archive", to=cut)
+        state = self.archived_state(db, archive, cut)
+        self.assertEqual(summary["archived"], len(state))
+        self.assertEqual({where for _, where, _ in state}, {"archive"})
+        self.assertEqual([(pid, copy) for pid, _, copy in state], [(pid, samples[pid]) for pid, _, _ in state])
+        self.assertEqual(views(db), self.before)
+        # Every moved 8 KB recording held at least one overflow page, given back to the file system,
+        # less the pages the archive's bookkeeping in the main file now takes.
+        conn = sqlite3.connect(db)
+        bookkeeping = conn.execute("SELECT count(*) FROM dbstat WHERE name LIKE 'archived_recordings%'").fetchone()[0]
+        conn.close()
+        self.assertGreaterEqual(summary["freed_pages"], summary["archived"] - bookkeeping)
+        self.assertEqual(self.archive_call(db, archive, "cm_archive", to=cut)["archived"], 0)
+        # Reading the archive: ATTACH it beside the main file, whose passages keep their metrics.
+        conn = sqlite3.connect(db)
+        conn.execute("ATTACH ? AS archive", (archive,))
+        joined = conn.execute("SELECT count(*), count(m.c_v) FROM passages AS p JOIN archive.recordings AS r "
+                              "USING (passage_id) JOIN passage_metrics AS m USING (passage_id)").fetchone()
+        conn.close()
+        self.assertEqual(joined, (len(state), len(state)))
+        # An archive copy changed since: cm_restore leaves that passage archived, brings back the rest.
+        tampered = state[0][0]
+        conn = sqlite3.connect(archive)
+        conn.execute("UPDATE recordings SET accel = zeroblob(length(accel)) WHERE passage_id = ?", (tampered,))
+        conn.commit()
+        conn.close()
+        restored = self.archive_call(db, archive, "cm_restore")
+        self.assertEqual((restored["restored"], restored["mismatched"], restored["missing"]), (len(state) - 1, 1, 0))
+        after = self.archived_state(db, archive, cut)
+        self.assertEqual([(pid, where) for pid, where, _ in after],
+                         [(pid, "archive" if pid == tampered else "main") for pid, _, _ in state])
+        self.assertEqual([(pid, main) for pid, where, main in after if where == "main"],
+                         [(pid, samples[pid]) for pid, _, _ in state if pid != tampered])
+        self.assertEqual(views(db), self.before)
+        print("\n  cm_archive: %d recordings moved, %d pages freed, restored %d (1 mismatched copy kept archived)"
+              % (summary["archived"], summary["freed_pages"], restored["restored"]))
+
+    def test_killed_archiving_leaves_both_files_whole_and_a_rerun_finishes(self):
+        db = self.copy("archive-killed.db")
+        archive = os.path.join(self.tmp, "archive-killed-archive.db")
+        cut = T0 + 20 * DAY
+        samples = dict(recordings(self.db))
+        options = json.dumps({"archive": "archive", "to": cut, "batch_size": 4})
+        start = lambda: subprocess.Popen(["sqlite3", db, ".load " + EXT[:-3], "ATTACH '%s' AS archive" % archive,
+                                          "SELECT cm_archive('%s')" % options],
+                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        kills, inside = kill_at_seeded_moments(start, db + "-shm", 2025, 8, lambda: 0.3)
+        conn = sqlite3.connect(db)
+        self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        conn.close()
+        state = self.archived_state(db, archive, cut)  # each recording whole in one place
+        self.assertEqual([(pid, x) for pid, _, x in state], [(pid, samples[pid]) for pid, _, _ in state])
+        moved = sum(where == "archive" for _, where, _ in state)
+        self.assertEqual(views(db), self.before)
+        self.archive_call(db, archive, "cm_archive", to=cut)
+        state = self.archived_state(db, archive, cut)
+        self.assertEqual({where for _, where, _ in state}, {"archive"})
+        self.assertEqual([(pid, x) for pid, _, x in state], [(pid, samples[pid]) for pid, _, _ in state])
+        self.assertEqual(views(db), self.before)
+        self.assertGreater(kills, 2)
+        print("\n  cm_archive SIGKILLs: %d, %d inside a write transaction, %d of %d moved before the rerun"
+              % (kills, inside, moved, len(state)))
 
     def test_refused_from_views_and_triggers(self):
         db = self.copy("direct.db")
