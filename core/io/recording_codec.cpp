@@ -1,5 +1,7 @@
 #include "core/io/recording_codec.hpp"
 
+#include "core/io/bit_stream.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -14,102 +16,20 @@ int64_t unzigzag(uint64_t z) { return static_cast<int64_t>(z >> 1) ^ -static_cas
 
 uint32_t float_bits(float x) { return std::bit_cast<uint32_t>(x); }
 
+// A float32's place among all float32 values in their order, -0 just below +0: corrections count
+// float32 steps in this order, so that -0 is one step from +0 (not 2^31 as in the bit patterns).
+int64_t ordered(uint32_t bits) {
+  const int64_t sign = static_cast<int64_t>(static_cast<int32_t>(bits) >> 31);
+  return static_cast<int64_t>(bits & 0x7FFFFFFFu) ^ sign;
+}
+// The float32 bit pattern at place o, which lies in [-2^31, 2^31).
+uint32_t from_ordered(int64_t o) {
+  const int64_t sign = o >> 63;
+  return static_cast<uint32_t>(static_cast<uint64_t>(o ^ sign) | (static_cast<uint64_t>(sign) & 0x80000000u));
+}
+
 // The float32 a sample of k quanta decodes to.
 float sample_of(int64_t k, double q) { return static_cast<float>(static_cast<double>(k) * q); }
-
-class BitWriter {
- public:
-  explicit BitWriter(std::string& out) : out_(out) {}
-  void bit(bool b) {
-    if (used_ == 0) out_.push_back('\0');
-    if (b) out_.back() = static_cast<char>(static_cast<unsigned char>(out_.back()) | (1u << used_));
-    used_ = (used_ + 1) % 8;
-  }
-  void bits(uint64_t v, int count) {
-    for (int i = 0; i < count; ++i) bit(((v >> i) & 1u) != 0);
-  }
-
- private:
-  std::string& out_;
-  int used_ = 0;
-};
-
-// Reads the bit stream from a 64-bit buffer refilled 8 bytes at a time (the layout is
-// little-endian, as is this host: the codec refuses to work on any other). Past the end it reads
-// zeros, with which every code ends within a few bits; whether the stream held what was read is
-// asked once per block (overran), not at every read.
-class BitReader {
- public:
-  BitReader(const unsigned char* data, size_t bytes) : data_(data), bytes_(bytes) { refill(); }
-  // count <= 56 (what a refill leaves at least).
-  uint64_t bits(int count) {
-    if (count_ < count) refill();
-    const uint64_t v = buffer_ & ((uint64_t{1} << count) - 1);
-    drop(count);
-    return v;
-  }
-  // m Rice codes of parameter p (<= kMaxRiceParameter) into z, escapes included; false only when
-  // an escape states a length over 64 bits. A refill leaves at least 56 bits, which hold one code
-  // (quotient + 1 + p <= 56) or, for p <= 12, two.
-  bool rice(int p, size_t m, uint64_t* z) {
-    const uint64_t low = (uint64_t{1} << p) - 1;
-    const size_t every = p <= 12 ? 1 : 0;  // refill before every code (0) or every other (1)
-    // The state in locals: stores to z (uint64_t too) could alias the members.
-    uint64_t buffer = buffer_;
-    int count = count_;
-    size_t at = at_;
-    for (size_t j = 0; j < m; ++j) {
-      if ((j & every) == 0) refill(buffer, count, at);
-      const int quotient = std::countr_one(buffer);
-      if (quotient >= kRiceEscape) {
-        buffer_ = buffer, count_ = count, at_ = at;
-        if (!escape(z[j])) return false;
-        buffer = buffer_, count = count_, at = at_;
-        refill(buffer, count, at);
-        continue;
-      }
-      z[j] = static_cast<uint64_t>(quotient) << p | ((buffer >> (quotient + 1)) & low);
-      buffer >>= quotient + 1 + p;
-      count -= quotient + 1 + p;
-    }
-    buffer_ = buffer, count_ = count, at_ = at;
-    return true;
-  }
-  // Whether more bits were read than the stream holds.
-  bool overran() const { return 8 * at_ - static_cast<size_t>(count_) > 8 * bytes_; }
-
- private:
-  void drop(int count) { buffer_ >>= count, count_ -= count; }
-  // An escaped value: kRiceEscape ones, its bit length, its bits.
-  bool escape(uint64_t& z) {
-    drop(kRiceEscape);
-    const int length = static_cast<int>(bits(kEscapeLengthBits));
-    if (length > 64) return false;
-    const int low = std::min(length, 32);
-    z = bits(low);
-    z |= bits(length - low) << low;
-    return true;
-  }
-  // Tops the buffer up to 56 to 63 bits. The bits above count_ are the stream's next ones (or
-  // zeros): OR-ing them in again is harmless.
-  void refill() { refill(buffer_, count_, at_); }
-  void refill(uint64_t& buffer, int& count, size_t& at) const {
-    uint64_t w = 0;
-    if (at + 8 <= bytes_) {
-      std::memcpy(&w, data_ + at, 8);
-    } else if (at < bytes_) {
-      std::memcpy(&w, data_ + at, bytes_ - at);
-    }
-    buffer |= w << count;
-    at += static_cast<size_t>(63 - count) >> 3;
-    count |= 56;
-  }
-
-  const unsigned char* data_;
-  size_t bytes_, at_ = 0;  // at_: the next byte to load
-  uint64_t buffer_ = 0;
-  int count_ = 0;          // bits of the stream in buffer_
-};
 
 // A zigzag LEB128 varint of at most 10 bytes at data[at], moving at past it.
 bool read_varint(const unsigned char* data, size_t bytes, size_t& at, uint64_t& v) {
@@ -128,35 +48,70 @@ void put_varint(std::string& out, uint64_t v) {
   out.push_back(static_cast<char>(v));
 }
 
+// The bits a block's m values cost with Rice parameter p: each its p low bits and its quotient in
+// unary, or, from kRiceEscape on, kRiceEscape ones and the value after its bit length.
+uint64_t rice_cost(const uint64_t* z, size_t m, int p) {
+  uint64_t total = 0;
+  for (size_t i = 0; i < m; ++i) {
+    const uint64_t quotient = z[i] >> p;
+    total += static_cast<uint64_t>(p) +
+             (quotient >= static_cast<uint64_t>(kRiceEscape)
+                  ? kRiceEscape + kEscapeLengthBits + static_cast<uint64_t>(std::bit_width(z[i]))
+                  : quotient + 1);
+  }
+  return total;
+}
+
 // The Rice parameter that codes the block's values in the fewest bits.
-int best_parameter(const uint64_t* z, size_t n) {
+int best_parameter(const uint64_t* z, size_t m) {
   int best = 0;
   uint64_t best_bits = std::numeric_limits<uint64_t>::max();
   for (int p = 0; p <= kMaxRiceParameter; ++p) {
-    uint64_t total = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const uint64_t quotient = z[i] >> p;
-      total += quotient >= static_cast<uint64_t>(kRiceEscape)
-                   ? kRiceEscape + kEscapeLengthBits + static_cast<uint64_t>(std::bit_width(z[i]))
-                   : quotient + 1 + static_cast<uint64_t>(p);
-    }
-    if (total < best_bits) best_bits = total, best = p;
+    const uint64_t bits = rice_cost(z, m, p);
+    if (bits < best_bits) best_bits = bits, best = p;
   }
   return best;
 }
 
-void put_rice(BitWriter& w, uint64_t z, int p) {
-  const uint64_t quotient = z >> p;
-  if (quotient >= static_cast<uint64_t>(kRiceEscape)) {
-    for (int i = 0; i < kRiceEscape; ++i) w.bit(true);
-    const int length = std::bit_width(z);
-    w.bits(static_cast<uint64_t>(length), kEscapeLengthBits);
-    w.bits(z, length);
-    return;
+// A block's m values with parameter p, as the header lays them out: the p low bits of each, the
+// quotients in unary (an escape: kRiceEscape ones), then each escaped value's bit length and bits.
+void put_rice_block(BitWriter& w, const uint64_t* z, size_t m, int p) {
+  for (size_t i = 0; i < m; ++i) w.bits(z[i], p);
+  for (size_t i = 0; i < m; ++i) {
+    const uint64_t quotient = z[i] >> p;
+    if (quotient >= static_cast<uint64_t>(kRiceEscape)) {
+      w.ones(kRiceEscape);
+    } else {
+      w.ones(static_cast<int>(quotient));
+      w.bits(0, 1);
+    }
   }
-  for (uint64_t i = 0; i < quotient; ++i) w.bit(true);
-  w.bit(false);
-  w.bits(z, p);
+  for (size_t i = 0; i < m; ++i) {
+    if ((z[i] >> p) < static_cast<uint64_t>(kRiceEscape)) continue;
+    const int length = std::bit_width(z[i]);
+    w.bits(static_cast<uint64_t>(length), kEscapeLengthBits);
+    w.bits(z[i], length);
+  }
+}
+
+// The m values of a block laid out as put_rice_block writes them; false only when an escape
+// states a length over 64 bits.
+bool get_rice_block(BitReader& r, size_t m, int p, uint64_t* z) {
+  uint32_t quotient[kCodecBlock];
+  r.fixed(p, m, z);
+  r.unary(m, kRiceEscape, quotient);
+  for (size_t i = 0; i < m; ++i) {
+    if (quotient[i] < static_cast<uint32_t>(kRiceEscape)) {
+      z[i] |= static_cast<uint64_t>(quotient[i]) << p;
+      continue;
+    }
+    const int length = static_cast<int>(r.bits(kEscapeLengthBits));
+    if (length > 64) return false;
+    const int low = std::min(length, 32);
+    z[i] = r.bits(low);
+    z[i] |= r.bits(length - low) << low;
+  }
+  return true;
 }
 
 // The quantum the samples are whole multiples of (0 when there is no step): the smallest step
@@ -240,8 +195,7 @@ std::string encode_recording(const std::vector<float>& samples) {
     k[i] = static_cast<int64_t>(quanta);
     const float decoded = sample_of(k[i], q);
     if (!std::isfinite(decoded)) return raw;
-    fix[i] = zigzag(static_cast<int64_t>(static_cast<int32_t>(float_bits(samples[i]))) -
-                    static_cast<int64_t>(static_cast<int32_t>(float_bits(decoded))));
+    fix[i] = zigzag(ordered(float_bits(samples[i])) - ordered(float_bits(decoded)));
   }
   std::string out(kCodecHeaderBytes, '\0');
   const uint32_t magic = kRecordingCodecMagic, count = static_cast<uint32_t>(n);
@@ -259,15 +213,17 @@ std::string encode_recording(const std::vector<float>& samples) {
     const int pd = best_parameter(d.data() + b, m);
     const bool fixes = std::any_of(fix.begin() + static_cast<std::ptrdiff_t>(b),
                                    fix.begin() + static_cast<std::ptrdiff_t>(b + m), [](uint64_t f) { return f != 0; });
-    w.bits(static_cast<uint64_t>(pd), kParameterBits), w.bit(fixes);
-    for (size_t i = b; i < b + m; ++i) put_rice(w, d[i], pd);
+    w.bits(static_cast<uint64_t>(pd), kParameterBits), w.bits(fixes ? 1 : 0, 1);
+    put_rice_block(w, d.data() + b, m, pd);
     if (fixes) {
       const int pf = best_parameter(fix.data() + b, m);
       w.bits(static_cast<uint64_t>(pf), kParameterBits);
-      for (size_t i = b; i < b + m; ++i) put_rice(w, fix[i], pf);
+      put_rice_block(w, fix.data() + b, m, pf);
     }
     if (out.size() >= raw.size()) return raw;
   }
+  w.flush();
+  if (out.size() >= raw.size()) return raw;
   // The coded form only if it gives the samples back bit for bit.
   std::vector<float> back;
   if (!decode_recording(out.data(), out.size(), n, back).ok() || std::memcmp(back.data(), samples.data(), 4 * n) != 0) {
@@ -282,9 +238,11 @@ namespace {
 // False when k, or the sample made, is out of bounds.
 bool make_sample(int64_t k, uint64_t fix, double q, float& out) {
   if (k > kMaxQuantaMagnitude || k < -kMaxQuantaMagnitude) return false;
-  const int64_t bits = static_cast<int64_t>(static_cast<int32_t>(float_bits(sample_of(k, q)))) + unzigzag(fix);
-  if (bits < std::numeric_limits<int32_t>::min() || bits > std::numeric_limits<int32_t>::max()) return false;
-  out = std::bit_cast<float>(static_cast<uint32_t>(static_cast<int32_t>(bits)));
+  const int64_t step = unzigzag(fix);
+  if (step < -(int64_t{1} << 32) || step > (int64_t{1} << 32)) return false;
+  const int64_t place = ordered(float_bits(sample_of(k, q))) + step;
+  if (place < std::numeric_limits<int32_t>::min() || place > std::numeric_limits<int32_t>::max()) return false;
+  out = std::bit_cast<float>(from_ordered(place));
   return std::isfinite(out);
 }
 
@@ -308,7 +266,7 @@ size_t decode_block(BitReader& reader, size_t b, size_t m, double q, int64_t& k,
   if (pd > kMaxRiceParameter) return b;
   uint64_t z[kCodecBlock];
   int64_t ks[kCodecBlock];
-  if (!reader.rice(pd, m, z)) return b;
+  if (!get_rice_block(reader, m, pd, z)) return b;
   // k_i = k_(i-1) + d_i. Steps below 2^40 in magnitude (all of a converter's) cannot overflow
   // within a block; then only the sums are bounded. Anything else is checked one by one.
   uint64_t large = 0;
@@ -324,7 +282,11 @@ size_t decode_block(BitReader& reader, size_t b, size_t m, double q, int64_t& k,
     ks[j] = k;
     outside |= (static_cast<uint64_t>(k) + static_cast<uint64_t>(kMaxQuantaMagnitude)) >> 41;
     out[b + j] = sample_of(k, q);
-    non_finite |= (~float_bits(out[b + j]) & 0x7F800000u) == 0 ? 1u : 0u;
+  }
+  // |k| <= kMaxQuantaMagnitude: with a quantum small enough (any converter's), every k × q is
+  // a finite float32; otherwise each is checked.
+  if (q > std::numeric_limits<float>::max() / 0x1p41) {
+    for (size_t j = 0; j < m; ++j) non_finite |= (~float_bits(out[b + j]) & 0x7F800000u) == 0 ? 1u : 0u;
   }
   if (outside != 0) {
     if (const size_t j = first_out_of_bounds(z, m, ks[0] - unzigzag(z[0])); j < m) return b + j;
@@ -338,15 +300,14 @@ size_t decode_block(BitReader& reader, size_t b, size_t m, double q, int64_t& k,
     return b;
   }
   const int pf = static_cast<int>(reader.bits(kParameterBits));
-  if (pf > kMaxRiceParameter || !reader.rice(pf, m, z)) return b;
-  // Each sample moved by its correction's float32 steps (summed without overflow), then the
-  // bits checked to be an int32's and the sample finite.
+  if (pf > kMaxRiceParameter || !get_rice_block(reader, m, pf, z)) return b;
+  // Each sample moved by its correction's float32 steps (summed without overflow), then its place
+  // checked to be a float32's and the sample finite.
   uint64_t bad = 0;
   for (size_t j = 0; j < m; ++j) {
-    const uint64_t bits = static_cast<uint64_t>(static_cast<int64_t>(static_cast<int32_t>(float_bits(out[b + j])))) +
-                          static_cast<uint64_t>(unzigzag(z[j]));
-    bad |= (bits + (uint64_t{1} << 31)) >> 32;
-    const uint32_t moved = static_cast<uint32_t>(bits);
+    const uint64_t place = static_cast<uint64_t>(ordered(float_bits(out[b + j]))) + static_cast<uint64_t>(unzigzag(z[j]));
+    bad |= (place + (uint64_t{1} << 31)) >> 32;
+    const uint32_t moved = from_ordered(static_cast<int64_t>(place));
     bad |= (~moved & 0x7F800000u) == 0 ? 1u : 0u;
     out[b + j] = std::bit_cast<float>(moved);
   }

@@ -19,7 +19,7 @@ import tempfile
 import time
 import unittest
 
-from railcm_test_util import SOURCE_DIR
+from railcm_test_util import EXT, SOURCE_DIR
 
 MAKE_DEMO = os.path.join(SOURCE_DIR, "fixtures", "make-demo-db")
 SCHEDULE = os.path.join(SOURCE_DIR, "fixtures", "synth", "demo_schedule.csv")
@@ -95,6 +95,19 @@ class DemoOutcomeTest(unittest.TestCase):
                 for r in rows:
                     self.assertGreater(r[2], self.wear_start_t, "no alert before the wear begins: %s" % (r,))
                     self.assertIsNotNone(r[3], "still open at the end: %s" % (r,))
+
+    def test_stored_recordings_at_least_twice_smaller_than_float32(self):
+        """Ingest stores coded recordings: 4 x total samples / total stored bytes >= 2."""
+        for seed in SEEDS:
+            with self.subTest(seed=seed):
+                conn = sqlite3.connect(self.dbs[seed])
+                conn.enable_load_extension(True)
+                conn.load_extension(EXT)
+                samples, stored = conn.execute("SELECT sum(ts_len(accel)), sum(length(accel)) FROM passages").fetchone()
+                conn.close()
+                print("seed %d: recordings %.2f x smaller than float32 (%d bytes for %d samples)"
+                      % (seed, 4 * samples / stored, stored, samples))
+                self.assertGreaterEqual(4 * samples / stored, 2.0)
 
     def test_vad131_like_crossing_ranks_worst(self):
         for seed in SEEDS:
