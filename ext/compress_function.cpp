@@ -4,7 +4,7 @@
 // that before it returns a coded form); the rewrite is marked in recording_rewrites (migration
 // 16), so the passage keeps its metrics, rollups and alert evidence. Recordings already coded,
 // or that do not shrink, stay as they are; a recording that cannot be read (not whole float32
-// samples, not finite) is counted in `unreadable` and left for cm_refresh to flag.
+// samples, not finite, not a BLOB) is counted in `unreadable` and left for cm_refresh to flag.
 // Options (JSON object): dry_run (true: count and measure, change nothing), batch_size
 // (recordings read per transaction, default 200). Each batch is one transaction: a kill loses
 // nothing committed, and a rerun skips what is coded and finishes the job. Afterwards, on a
@@ -94,6 +94,10 @@ long long compress_batch(const Call& call, sqlite3* db, long long after, long lo
   long long last = after;
   while (read.step()) {
     last = sqlite3_column_int64(read.get(), 0);
+    if (sqlite3_column_type(read.get(), 1) != SQLITE_BLOB) {  // TEXT or a number: not a recording
+      ++summary.unreadable;
+      continue;
+    }
     const void* data = sqlite3_column_blob(read.get(), 1);
     const size_t bytes = static_cast<size_t>(sqlite3_column_bytes(read.get(), 1));
     std::string coded = coded_replacement(data, bytes, summary);

@@ -10,6 +10,7 @@ set(RAILCM_TEST_COST_py.test_calibration 95)
 set(RAILCM_TEST_COST_py.test_report 80)
 set(RAILCM_TEST_COST_py.test_refresh 60)
 set(RAILCM_TEST_COST_py.test_reference 35)
+set(RAILCM_TEST_COST_py.test_retention 30)  # SIGKILLs during retention, compression and archiving
 set(RAILCM_TEST_COST_py.test_jobs_reliability 20)
 set(RAILCM_TEST_COST_py.test_geo 20)
 set(RAILCM_TEST_COST_py.test_geo_fuzz 20)

@@ -269,6 +269,7 @@ size_t decode_block(BitReader& reader, size_t b, size_t m, double q, int64_t& k,
   if (!get_rice_block(reader, m, pd, z)) return b;
   // k_i = k_(i-1) + d_i. Steps below 2^40 in magnitude (all of a converter's) cannot overflow
   // within a block; then only the sums are bounded. Anything else is checked one by one.
+  const int64_t k_before = k;
   uint64_t large = 0;
   for (size_t j = 0; j < m; ++j) large |= z[j] >> 41;
   if (large != 0) {
@@ -289,7 +290,7 @@ size_t decode_block(BitReader& reader, size_t b, size_t m, double q, int64_t& k,
     for (size_t j = 0; j < m; ++j) non_finite |= (~float_bits(out[b + j]) & 0x7F800000u) == 0 ? 1u : 0u;
   }
   if (outside != 0) {
-    if (const size_t j = first_out_of_bounds(z, m, ks[0] - unzigzag(z[0])); j < m) return b + j;
+    if (const size_t j = first_out_of_bounds(z, m, k_before); j < m) return b + j;
   }
   const bool finite = non_finite == 0;
   if (!fixes) {

@@ -274,6 +274,21 @@ class RetentionTest(unittest.TestCase):
         print("\n  cm_compress: %d recordings %.2f x smaller; views, alerts and samples unchanged, also after "
               "retention" % (summary["compressed"], ratio))
 
+    def test_compression_leaves_unreadable_recordings_as_they_are(self):
+        db = self.copy("compress-unreadable.db")
+        conn = sqlite3.connect(db)
+        odd, nan = bytes(5), np.array([1.0, np.nan, 2.0] * 100, "<f4").tobytes()
+        conn.execute("UPDATE passages SET accel = ? WHERE passage_id = 1", (odd,))
+        conn.execute("UPDATE passages SET accel = ? WHERE passage_id = 2", (nan,))
+        conn.commit()
+        conn.close()
+        summary = self.procedure(db, "SELECT cm_compress()")
+        self.assertEqual((summary["compressed"], summary["unreadable"]), (self.passages - 2, 2))
+        conn = sqlite3.connect(db)
+        self.assertEqual(conn.execute("SELECT accel FROM passages WHERE passage_id IN (1, 2) ORDER BY passage_id")
+                         .fetchall(), [(odd,), (nan,)])
+        conn.close()
+
     def test_killed_compression_leaves_an_intact_database_that_a_rerun_finishes(self):
         db = self.copy("compress-killed.db")
         samples = recordings(self.db)
