@@ -57,7 +57,10 @@ def ingest(folder, cases, *options, timeout=300):
             errors[int(m.group(2))] = (m.group(1), m.group(3))
     conn = sqlite3.connect(db)
     try:
-        stored = {t: (fs, blob) for t, fs, blob in conn.execute("SELECT t_start, fs, accel FROM passages")}
+        conn.enable_load_extension(True)
+        conn.load_extension(EXT)  # the stored recordings, coded by ingest, as float32
+        stored = {t: (fs, blob) for t, fs, blob in
+                  conn.execute("SELECT t_start, fs, ts_slice(accel, 1, 0, 1e9) FROM passages")}
     finally:
         conn.close()
     return done, errors, stored, seconds

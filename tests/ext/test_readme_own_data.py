@@ -103,7 +103,10 @@ class OwnData(unittest.TestCase):
         conn = sqlite3.connect(os.path.join(self.tmp, "my.db"))
         try:
             crossings = conn.execute("SELECT count(*) FROM crossings").fetchone()[0]
-            stored = {t: (fs, blob) for t, fs, blob in conn.execute("SELECT t_start, fs, accel FROM passages")}
+            conn.enable_load_extension(True)
+            conn.load_extension(EXT)  # the stored recordings, coded by ingest, as float32
+            stored = {t: (fs, blob) for t, fs, blob in
+                      conn.execute("SELECT t_start, fs, ts_slice(accel, 1, 0, 1e9) FROM passages")}
             measured = conn.execute("SELECT count(*) FROM passage_metrics").fetchone()[0]
         finally:
             conn.close()

@@ -247,7 +247,9 @@ class ReportTest(unittest.TestCase):
 
     def test_passage_traces_are_the_stored_acceleration_and_its_displacement(self):
         pid = self.passage_id()
-        blob, fs, speed = self.conn.execute("SELECT p.accel, p.fs, m.speed FROM passages AS p JOIN passage_metrics AS m "
+        # The stored recording (coded by ingest) as float32.
+        blob, fs, speed = self.conn.execute("SELECT ts_slice(p.accel, 1, 0, 1e9), p.fs, m.speed FROM passages AS p "
+                                            "JOIN passage_metrics AS m "
                                             "USING (passage_id) WHERE passage_id = ?", (pid,)).fetchone()
         accel = unf32(blob)
         disp = unf32(self.conn.execute("SELECT cm_displacement(?, ?, ?)", (blob, fs, speed)).fetchone()[0])
