@@ -96,7 +96,9 @@ def ingest(db, manifest):
                           env=dict(os.environ, RAILCM_EXT=EXT))
     conn = sqlite3.connect(db)
     try:
-        stored = {t: blob for t, blob in conn.execute("SELECT t_start, accel FROM passages")}
+        conn.enable_load_extension(True)
+        conn.load_extension(EXT)  # the stored recordings, coded by ingest, as float32
+        stored = {t: blob for t, blob in conn.execute("SELECT t_start, ts_slice(accel, 1, 0, 1e9) FROM passages")}
     finally:
         conn.close()
     return done, stored
