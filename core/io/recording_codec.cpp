@@ -62,11 +62,25 @@ uint64_t rice_cost(const uint64_t* z, size_t m, int p) {
   return total;
 }
 
-// The Rice parameter that codes the block's values in the fewest bits.
+// The Rice parameter that codes the block's values in the fewest bits. The cost falls and then
+// rises with p, its minimum near log2 of the values' mean: the parameters from 3 below that to 3
+// above are tried, then more outwards while the cost keeps falling.
 int best_parameter(const uint64_t* z, size_t m) {
-  int best = 0;
+  uint64_t sum = 0;
+  for (size_t i = 0; i < m; ++i) sum += std::min<uint64_t>(z[i], uint64_t{1} << 50);
+  const int guess = std::bit_width(sum / std::max<size_t>(m, 1));
+  const int lo = std::max(0, guess - 3), hi = std::min(kMaxRiceParameter, guess + 3);
+  int best = lo;
   uint64_t best_bits = std::numeric_limits<uint64_t>::max();
-  for (int p = 0; p <= kMaxRiceParameter; ++p) {
+  for (int p = lo; p <= hi; ++p) {
+    const uint64_t bits = rice_cost(z, m, p);
+    if (bits < best_bits) best_bits = bits, best = p;
+  }
+  for (int p = lo - 1; p >= 0 && best == p + 1; --p) {
+    const uint64_t bits = rice_cost(z, m, p);
+    if (bits < best_bits) best_bits = bits, best = p;
+  }
+  for (int p = hi + 1; p <= kMaxRiceParameter && best == p - 1; ++p) {
     const uint64_t bits = rice_cost(z, m, p);
     if (bits < best_bits) best_bits = bits, best = p;
   }

@@ -299,6 +299,7 @@ class RetentionTest(unittest.TestCase):
         conn = sqlite3.connect(db)
         self.assertEqual(conn.execute("PRAGMA integrity_check").fetchone()[0], "ok")
         coded = conn.execute("SELECT count(*) FROM passages WHERE substr(accel, 1, 4) = x'4352C07F'").fetchone()[0]
+        self.assertEqual(conn.execute("SELECT count(*) FROM recording_rewrites").fetchone(), (0,))
         conn.close()
         # Nothing half-done: every recording is its samples (raw or coded), every metric is there.
         self.assertEqual(recordings(db), samples)
