@@ -4,7 +4,7 @@
 // crossing_id, sensor_id, t_start, fs, accel: a copy of each passage's identity and recording,
 // readable on its own). The main database keeps every passage row, metric, rollup and alert;
 // an archived passage's accel is NULL (recording_state 'dropped') and archived_recordings
-// (migration 16) names its archive, size and checksum.
+// (migration 18) names its archive, size and checksum.
 // A commit across attached WAL databases is not atomic, so each batch is two transactions in an
 // order that a kill anywhere leaves whole: cm_archive copies into the archive and commits it,
 // then, in the main database, drops each recording whose copy in the archive is byte for byte

@@ -2,7 +2,7 @@
 // coded form (core/io/recording_codec.hpp), as ingest stores new ones. A recording is rewritten
 // only when its coded form is smaller and decodes to its samples bit for bit (the encoder checks
 // that before it returns a coded form); the rewrite is marked in recording_rewrites (migration
-// 16), so the passage keeps its metrics, rollups and alert evidence. Recordings already coded,
+// 18), so the passage keeps its metrics, rollups and alert evidence. Recordings already coded,
 // or that do not shrink, stay as they are; a recording that cannot be read (not whole float32
 // samples, not finite, not a BLOB) is counted in `unreadable` and left for cm_refresh to flag.
 // Options (JSON object): dry_run (true: count and measure, change nothing), batch_size

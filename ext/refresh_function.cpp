@@ -31,8 +31,10 @@
 #include "core/recording_limits.hpp"
 #include "core/format.hpp"
 #include "core/version.hpp"
+#include "core/worker_count.hpp"
 #include "ext/alert_evaluation.hpp"
 #include "ext/connection_catalogue.hpp"
+#include "ext/crossing_forecasts.hpp"
 #include "ext/functions.hpp"
 #include "ext/passage_sql.hpp"
 #include "ext/refresh_lock.hpp"
@@ -48,6 +50,8 @@ constexpr double kSecondsPerDay = 86400.0;
 // connection's thread writes and commits a batch (a commit's fsync can take tens of ms), small
 // enough to bound the decoded signals held (a 16,000-sample recording is 128 KB).
 constexpr size_t kReadAhead = 64;
+// The most workers computing passages (each holds its scratch memory for the whole refresh).
+constexpr size_t kMaxRefreshWorkers = 8;
 // The connection's thread is woken to read again once this few are left (and when a batch is
 // complete), not after every passage: one wake-up per 32 passages instead of one each.
 constexpr size_t kReadAgain = kReadAhead / 2;
@@ -195,6 +199,7 @@ const char* flag_name(int bit) {
     case kFlagSaturated: return "saturated";
     case kFlagUnknownTrain: return "unknown_train";
     case kFlagTypeDisagrees: return "type_disagrees";
+    case kFlagTypeFromReport: return "type_from_report";
     default: return "no_reconstruction";
   }
 }
@@ -343,7 +348,7 @@ class BatchWriter {
       batch.saturated += m.saturated;
       batch.measured += m.c_v.has_value();
       batch.errors += !failure.empty();
-      for (int bit = 1; bit <= kFlagTypeDisagrees; bit <<= 1) {
+      for (int bit = 1; bit <= kFlagTypeFromReport; bit <<= 1) {
         if (failure.empty() && bit != kFlagFailed && (m.flags & bit)) ++batch.flags[flag_name(bit)];
       }
       if (!job.crossing_id.empty() && !job.sensor_id.empty() && job.valid_time) {
@@ -506,7 +511,7 @@ void refresh_passages(const Call& call, sqlite3* db, const std::vector<long long
   const TrainRecogniser recogniser(*catalogue);
   PassageReader reader(call, db, &recogniser);
   BatchWriter writer(call, db, rollup);
-  const unsigned workers = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(), 8));
+  const unsigned workers = worker_count(0, kMaxRefreshWorkers);
   ComputePool pool(workers);
   size_t next = 0;  // the next passage of todo to read
   std::unique_lock<std::mutex> lock(pool.mutex);
@@ -550,8 +555,9 @@ void refresh_passages(const Call& call, sqlite3* db, const std::vector<long long
   }
 }
 
-// Rolls up days found without a rollup, then evaluates the alert rules, in one transaction.
-AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
+// Rolls up days found without a rollup, evaluates the alert rules and forecasts when each rule's
+// level is reached (crossing_forecasts), in one transaction.
+AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup, long long& forecasts) {
   Transaction txn(call, db);
   // Days with passages but no rollup (metrics imported from elsewhere, or a rollup table
   // emptied by hand) are rolled up too, so that the views never miss a day.
@@ -571,6 +577,7 @@ AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup) {
   }
   for (const auto& [crossing, sensor, day] : missing) rollup.refresh(crossing, sensor, day);
   const AlertCounts alerts = evaluate_alerts(call, db);
+  forecasts = refresh_forecasts(call, db);
   txn.commit();
   return alerts;
 }
@@ -611,6 +618,7 @@ void cm_refresh(Call& call) {
   }
   Totals totals;
   AlertCounts alerts;
+  long long forecasts = 0;
   DailyRollup rollup(call, db);
   // Ctrl-C in the shell (sqlite3_interrupt) makes the next statement fail: what the current
   // batch had written is rolled back by its Transaction, what earlier batches wrote stays, and
@@ -625,7 +633,7 @@ void cm_refresh(Call& call) {
       std::fflush(stderr);
     });
     if (terminal && !todo.empty()) std::fputc('\n', stderr);
-    alerts = finish_refresh(call, db, rollup);
+    alerts = finish_refresh(call, db, rollup, forecasts);
   } catch (const SqlError&) {
     if (!interrupted(db)) throw;
     if (terminal) std::fputc('\n', stderr);
@@ -644,8 +652,8 @@ void cm_refresh(Call& call) {
   char tail[192];
   std::snprintf(tail, sizeof tail,
                 "},\"skipped_without_recording\":%lld,\"alerts_opened\":%lld,\"alerts_closed\":%lld,"
-                "\"seconds\":%.3f}",
-                without_recording, alerts.opened, alerts.closed, seconds);
+                "\"forecasts\":%lld,\"seconds\":%.3f}",
+                without_recording, alerts.opened, alerts.closed, forecasts, seconds);
   call.result_text(json + tail);
 }
 

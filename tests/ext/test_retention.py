@@ -1,5 +1,5 @@
 """Retention, compression and archives (cm_retention, migration 12; cm_compress, cm_archive,
-cm_restore, migration 16): a recording dropped by a policy, re-encoded or moved to an archive
+cm_restore, migration 18): a recording dropped by a policy, re-encoded or moved to an archive
 leaves its passage's row, metrics, rollups and alert evidence as they were: every view and alert
 episode is the same after a retention run, after the compression (and a retention run on the
 compressed recordings) and after archiving and restoring; the recordings the policy keeps

@@ -1,4 +1,4 @@
--- Migration 16: recordings rewritten with the same samples, and recordings moved to archives.
+-- Migration 18: recordings rewritten with the same samples, and recordings moved to archives.
 --
 -- recording_rewrites: passages whose accel a railcm procedure (cm_compress re-encoding it,
 -- cm_restore bringing it back from an archive) replaces, in the same transaction, by bytes it
