@@ -1,5 +1,7 @@
 #include "core/io/recording_codec.hpp"
 
+#include "core/io/bit_stream.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -14,150 +16,115 @@ int64_t unzigzag(uint64_t z) { return static_cast<int64_t>(z >> 1) ^ -static_cas
 
 uint32_t float_bits(float x) { return std::bit_cast<uint32_t>(x); }
 
+// A float32's place among all float32 values in their order, -0 just below +0: corrections count
+// float32 steps in this order, so that -0 is one step from +0 (not 2^31 as in the bit patterns).
+int64_t ordered(uint32_t bits) {
+  const int64_t sign = static_cast<int64_t>(static_cast<int32_t>(bits) >> 31);
+  return static_cast<int64_t>(bits & 0x7FFFFFFFu) ^ sign;
+}
+// The float32 bit pattern at place o, which lies in [-2^31, 2^31).
+uint32_t from_ordered(int64_t o) {
+  const int64_t sign = o >> 63;
+  return static_cast<uint32_t>(static_cast<uint64_t>(o ^ sign) | (static_cast<uint64_t>(sign) & 0x80000000u));
+}
+
 // The float32 a sample of k quanta decodes to.
 float sample_of(int64_t k, double q) { return static_cast<float>(static_cast<double>(k) * q); }
 
-class BitWriter {
- public:
-  explicit BitWriter(std::string& out) : out_(out) {}
-  void bit(bool b) {
-    if (used_ == 0) out_.push_back('\0');
-    if (b) out_.back() = static_cast<char>(static_cast<unsigned char>(out_.back()) | (1u << used_));
-    used_ = (used_ + 1) % 8;
+// A zigzag LEB128 varint of at most 10 bytes at data[at], moving at past it.
+bool read_varint(const unsigned char* data, size_t bytes, size_t& at, uint64_t& v) {
+  v = 0;
+  for (int shift = 0; shift < 64; shift += 7) {
+    if (at >= bytes) return false;
+    const uint8_t c = data[at++];
+    v |= static_cast<uint64_t>(c & 0x7Fu) << shift;
+    if ((c & 0x80u) == 0) return true;
   }
-  void bits(uint64_t v, int count) {
-    for (int i = 0; i < count; ++i) bit(((v >> i) & 1u) != 0);
-  }
-
- private:
-  std::string& out_;
-  int used_ = 0;
-};
-
-// Reads the bit stream a word at a time (the layout is little-endian, as is this host: the codec
-// refuses to work on any other).
-class BitReader {
- public:
-  BitReader(const unsigned char* data, size_t bytes) : data_(data), bytes_(bytes) {}
-  bool bit(bool& b) {
-    uint64_t v;
-    if (!bits(1, v)) return false;
-    b = v != 0;
-    return true;
-  }
-  bool bits(int count, uint64_t& v) {  // count <= 64
-    if (pos_ + static_cast<size_t>(count) > 8 * bytes_) return false;
-    if (count > kWord) {
-      uint64_t low = 0, high = 0;
-      bits(32, low), bits(count - 32, high);
-      v = low | high << 32;
-      return true;
-    }
-    v = count == 0 ? 0 : peek() & (~uint64_t{0} >> (64 - count));
-    pos_ += static_cast<size_t>(count);
-    return true;
-  }
-  // Ones up to and with the zero that ends them, or exactly `limit` ones when there are as many.
-  bool unary(uint64_t limit, uint64_t& ones) {
-    ones = 0;
-    for (;;) {
-      const size_t left = 8 * bytes_ - pos_;
-      if (left == 0) return false;
-      const int valid = static_cast<int>(std::min<size_t>(kWord, left));
-      const int run = std::min(std::countr_one(peek()), valid);
-      if (ones + static_cast<uint64_t>(run) >= limit) {
-        pos_ += static_cast<size_t>(limit - ones);
-        ones = limit;
-        return true;
-      }
-      ones += static_cast<uint64_t>(run);
-      pos_ += static_cast<size_t>(run);
-      if (run < valid) {
-        ++pos_;  // the zero
-        return true;
-      }
-    }
-  }
-  bool byte(uint8_t& b) {
-    align();
-    if (pos_ / 8 >= bytes_) return false;
-    b = data_[pos_ / 8];
-    pos_ += 8;
-    return true;
-  }
-  bool varint(uint64_t& v) {
-    align();
-    v = 0;
-    for (int shift = 0; shift < 64; shift += 7) {
-      uint8_t c;
-      if (!byte(c)) return false;
-      v |= static_cast<uint64_t>(c & 0x7Fu) << shift;
-      if ((c & 0x80u) == 0) return true;
-    }
-    return false;
-  }
-
- private:
-  static constexpr int kWord = 56;  // bits a peek() holds whatever the position within its byte
-  void align() { pos_ = (pos_ + 7) & ~size_t{7}; }
-  // The bits from pos_ on (zeros past the end).
-  uint64_t peek() const {
-    const size_t at = pos_ / 8;
-    uint64_t w = 0;
-    std::memcpy(&w, data_ + at, std::min<size_t>(8, bytes_ - at));
-    return w >> (pos_ % 8);
-  }
-
-  const unsigned char* data_;
-  size_t bytes_, pos_ = 0;
-};
+  return false;
+}
 
 void put_varint(std::string& out, uint64_t v) {
   while (v >= 0x80) out.push_back(static_cast<char>((v & 0x7F) | 0x80)), v >>= 7;
   out.push_back(static_cast<char>(v));
 }
 
-// The Rice parameter that codes the block's values in the fewest bits.
-int best_parameter(const uint64_t* z, size_t n) {
-  int best = 0;
+// The bits a block's m values cost with Rice parameter p: each its p low bits and its quotient in
+// unary, or, from kRiceEscape on, kRiceEscape ones and the value after its bit length.
+uint64_t rice_cost(const uint64_t* z, size_t m, int p) {
+  uint64_t total = 0;
+  for (size_t i = 0; i < m; ++i) {
+    const uint64_t quotient = z[i] >> p;
+    total += static_cast<uint64_t>(p) +
+             (quotient >= static_cast<uint64_t>(kRiceEscape)
+                  ? kRiceEscape + kEscapeLengthBits + static_cast<uint64_t>(std::bit_width(z[i]))
+                  : quotient + 1);
+  }
+  return total;
+}
+
+// The Rice parameter that codes the block's values in the fewest bits. The cost falls and then
+// rises with p, its minimum near log2 of the values' mean: the parameters from 3 below that to 3
+// above are tried, then more outwards while the cost keeps falling.
+int best_parameter(const uint64_t* z, size_t m) {
+  uint64_t sum = 0;
+  for (size_t i = 0; i < m; ++i) sum += std::min<uint64_t>(z[i], uint64_t{1} << 50);
+  const int guess = std::bit_width(sum / std::max<size_t>(m, 1));
+  const int lo = std::max(0, guess - 3), hi = std::min(kMaxRiceParameter, guess + 3);
+  int best = lo;
   uint64_t best_bits = std::numeric_limits<uint64_t>::max();
-  for (int p = 0; p <= kMaxRiceParameter; ++p) {
-    uint64_t total = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const uint64_t quotient = z[i] >> p;
-      total += quotient >= static_cast<uint64_t>(kRiceEscape)
-                   ? kRiceEscape + kEscapeLengthBits + static_cast<uint64_t>(std::bit_width(z[i]))
-                   : quotient + 1 + static_cast<uint64_t>(p);
-    }
-    if (total < best_bits) best_bits = total, best = p;
+  for (int p = lo; p <= hi; ++p) {
+    const uint64_t bits = rice_cost(z, m, p);
+    if (bits < best_bits) best_bits = bits, best = p;
+  }
+  for (int p = lo - 1; p >= 0 && best == p + 1; --p) {
+    const uint64_t bits = rice_cost(z, m, p);
+    if (bits < best_bits) best_bits = bits, best = p;
+  }
+  for (int p = hi + 1; p <= kMaxRiceParameter && best == p - 1; ++p) {
+    const uint64_t bits = rice_cost(z, m, p);
+    if (bits < best_bits) best_bits = bits, best = p;
   }
   return best;
 }
 
-void put_rice(BitWriter& w, uint64_t z, int p) {
-  const uint64_t quotient = z >> p;
-  if (quotient >= static_cast<uint64_t>(kRiceEscape)) {
-    for (int i = 0; i < kRiceEscape; ++i) w.bit(true);
-    const int length = std::bit_width(z);
-    w.bits(static_cast<uint64_t>(length), kEscapeLengthBits);
-    w.bits(z, length);
-    return;
+// A block's m values with parameter p, as the header lays them out: the p low bits of each, the
+// quotients in unary (an escape: kRiceEscape ones), then each escaped value's bit length and bits.
+void put_rice_block(BitWriter& w, const uint64_t* z, size_t m, int p) {
+  for (size_t i = 0; i < m; ++i) w.bits(z[i], p);
+  for (size_t i = 0; i < m; ++i) {
+    const uint64_t quotient = z[i] >> p;
+    if (quotient >= static_cast<uint64_t>(kRiceEscape)) {
+      w.ones(kRiceEscape);
+    } else {
+      w.ones(static_cast<int>(quotient));
+      w.bits(0, 1);
+    }
   }
-  for (uint64_t i = 0; i < quotient; ++i) w.bit(true);
-  w.bit(false);
-  w.bits(z, p);
+  for (size_t i = 0; i < m; ++i) {
+    if ((z[i] >> p) < static_cast<uint64_t>(kRiceEscape)) continue;
+    const int length = std::bit_width(z[i]);
+    w.bits(static_cast<uint64_t>(length), kEscapeLengthBits);
+    w.bits(z[i], length);
+  }
 }
 
-bool get_rice(BitReader& r, int p, uint64_t& z) {
-  uint64_t quotient;
-  if (!r.unary(static_cast<uint64_t>(kRiceEscape), quotient)) return false;
-  if (quotient == static_cast<uint64_t>(kRiceEscape)) {
-    uint64_t length;
-    return r.bits(kEscapeLengthBits, length) && length <= 64 && r.bits(static_cast<int>(length), z);
+// The m values of a block laid out as put_rice_block writes them; false only when an escape
+// states a length over 64 bits.
+bool get_rice_block(BitReader& r, size_t m, int p, uint64_t* z) {
+  uint32_t quotient[kCodecBlock];
+  r.fixed(p, m, z);
+  r.unary(m, kRiceEscape, quotient);
+  for (size_t i = 0; i < m; ++i) {
+    if (quotient[i] < static_cast<uint32_t>(kRiceEscape)) {
+      z[i] |= static_cast<uint64_t>(quotient[i]) << p;
+      continue;
+    }
+    const int length = static_cast<int>(r.bits(kEscapeLengthBits));
+    if (length > 64) return false;
+    const int low = std::min(length, 32);
+    z[i] = r.bits(low);
+    z[i] |= r.bits(length - low) << low;
   }
-  uint64_t low;
-  if (!r.bits(p, low)) return false;
-  z = (quotient << p) | low;
   return true;
 }
 
@@ -242,8 +209,7 @@ std::string encode_recording(const std::vector<float>& samples) {
     k[i] = static_cast<int64_t>(quanta);
     const float decoded = sample_of(k[i], q);
     if (!std::isfinite(decoded)) return raw;
-    fix[i] = zigzag(static_cast<int64_t>(static_cast<int32_t>(float_bits(samples[i]))) -
-                    static_cast<int64_t>(static_cast<int32_t>(float_bits(decoded))));
+    fix[i] = zigzag(ordered(float_bits(samples[i])) - ordered(float_bits(decoded)));
   }
   std::string out(kCodecHeaderBytes, '\0');
   const uint32_t magic = kRecordingCodecMagic, count = static_cast<uint32_t>(n);
@@ -261,17 +227,114 @@ std::string encode_recording(const std::vector<float>& samples) {
     const int pd = best_parameter(d.data() + b, m);
     const bool fixes = std::any_of(fix.begin() + static_cast<std::ptrdiff_t>(b),
                                    fix.begin() + static_cast<std::ptrdiff_t>(b + m), [](uint64_t f) { return f != 0; });
-    w.bits(static_cast<uint64_t>(pd), kParameterBits), w.bit(fixes);
-    for (size_t i = b; i < b + m; ++i) put_rice(w, d[i], pd);
+    w.bits(static_cast<uint64_t>(pd), kParameterBits), w.bits(fixes ? 1 : 0, 1);
+    put_rice_block(w, d.data() + b, m, pd);
     if (fixes) {
       const int pf = best_parameter(fix.data() + b, m);
       w.bits(static_cast<uint64_t>(pf), kParameterBits);
-      for (size_t i = b; i < b + m; ++i) put_rice(w, fix[i], pf);
+      put_rice_block(w, fix.data() + b, m, pf);
     }
     if (out.size() >= raw.size()) return raw;
   }
+  w.flush();
+  if (out.size() >= raw.size()) return raw;
+  // The coded form only if it gives the samples back bit for bit.
+  std::vector<float> back;
+  if (!decode_recording(out.data(), out.size(), n, back).ok() || std::memcmp(back.data(), samples.data(), 4 * n) != 0) {
+    return raw;
+  }
   return out;
 }
+
+namespace {
+
+// Sample i of a block: the float32 nearest to k × q, moved by the correction's float32 steps.
+// False when k, or the sample made, is out of bounds.
+bool make_sample(int64_t k, uint64_t fix, double q, float& out) {
+  if (k > kMaxQuantaMagnitude || k < -kMaxQuantaMagnitude) return false;
+  const int64_t step = unzigzag(fix);
+  if (step < -(int64_t{1} << 32) || step > (int64_t{1} << 32)) return false;
+  const int64_t place = ordered(float_bits(sample_of(k, q))) + step;
+  if (place < std::numeric_limits<int32_t>::min() || place > std::numeric_limits<int32_t>::max()) return false;
+  out = std::bit_cast<float>(from_ordered(place));
+  return std::isfinite(out);
+}
+
+// The first j whose step z[j] or sum k_j lies out of bounds, k_before being k_(j-1) of the
+// first; m when none does.
+size_t first_out_of_bounds(const uint64_t* z, size_t m, int64_t k) {
+  for (size_t j = 0; j < m; ++j) {
+    const int64_t step = unzigzag(z[j]);
+    if (step > 2 * kMaxQuantaMagnitude || step < -2 * kMaxQuantaMagnitude) return j;
+    k += step;
+    if (k > kMaxQuantaMagnitude || k < -kMaxQuantaMagnitude) return j;
+  }
+  return m;
+}
+
+// Decodes the block of m samples from out[b] on, k_(b-1) in k; returns the index of the first
+// bad sample (the block's first when the stream ends inside it), or b + m when all are good.
+size_t decode_block(BitReader& reader, size_t b, size_t m, double q, int64_t& k, float* out) {
+  const int pd = static_cast<int>(reader.bits(kParameterBits));
+  const bool fixes = reader.bits(1) != 0;
+  if (pd > kMaxRiceParameter) return b;
+  uint64_t z[kCodecBlock];
+  int64_t ks[kCodecBlock];
+  if (!get_rice_block(reader, m, pd, z)) return b;
+  // k_i = k_(i-1) + d_i. Steps below 2^40 in magnitude (all of a converter's) cannot overflow
+  // within a block; then only the sums are bounded. Anything else is checked one by one.
+  const int64_t k_before = k;
+  uint64_t large = 0;
+  for (size_t j = 0; j < m; ++j) large |= z[j] >> 41;
+  if (large != 0) {
+    if (const size_t j = first_out_of_bounds(z, m, k); j < m) return b + j;
+  }
+  // The sums, bounded, and the samples k × q they make, finite, in one pass.
+  uint64_t outside = 0;
+  uint32_t non_finite = 0;
+  for (size_t j = 0; j < m; ++j) {
+    k = static_cast<int64_t>(static_cast<uint64_t>(k) + static_cast<uint64_t>(unzigzag(z[j])));
+    ks[j] = k;
+    outside |= (static_cast<uint64_t>(k) + static_cast<uint64_t>(kMaxQuantaMagnitude)) >> 41;
+    out[b + j] = sample_of(k, q);
+  }
+  // |k| <= kMaxQuantaMagnitude: with a quantum small enough (any converter's), every k × q is
+  // a finite float32; otherwise each is checked.
+  if (q > std::numeric_limits<float>::max() / 0x1p41) {
+    for (size_t j = 0; j < m; ++j) non_finite |= (~float_bits(out[b + j]) & 0x7F800000u) == 0 ? 1u : 0u;
+  }
+  if (outside != 0) {
+    if (const size_t j = first_out_of_bounds(z, m, k_before); j < m) return b + j;
+  }
+  const bool finite = non_finite == 0;
+  if (!fixes) {
+    if (finite) return reader.overran() ? b : b + m;
+    for (size_t j = 0; j < m; ++j) {
+      if (!std::isfinite(out[b + j])) return b + j;
+    }
+    return b;
+  }
+  const int pf = static_cast<int>(reader.bits(kParameterBits));
+  if (pf > kMaxRiceParameter || !get_rice_block(reader, m, pf, z)) return b;
+  // Each sample moved by its correction's float32 steps (summed without overflow), then its place
+  // checked to be a float32's and the sample finite.
+  uint64_t bad = 0;
+  for (size_t j = 0; j < m; ++j) {
+    const uint64_t place = static_cast<uint64_t>(ordered(float_bits(out[b + j]))) + static_cast<uint64_t>(unzigzag(z[j]));
+    bad |= (place + (uint64_t{1} << 31)) >> 32;
+    const uint32_t moved = from_ordered(static_cast<int64_t>(place));
+    bad |= (~moved & 0x7F800000u) == 0 ? 1u : 0u;
+    out[b + j] = std::bit_cast<float>(moved);
+  }
+  if (bad != 0) {
+    for (size_t j = 0; j < m; ++j) {
+      if (!make_sample(ks[j], z[j], q, out[b + j])) return b + j;
+    }
+  }
+  return reader.overran() ? b : b + m;
+}
+
+}  // namespace
 
 Status decode_recording(const void* data, size_t bytes, size_t max_samples, std::vector<float>& out) {
   out.clear();
@@ -292,43 +355,22 @@ Status decode_recording(const void* data, size_t bytes, size_t max_samples, std:
                          std::to_string(max_samples));
   }
   if (!(q > 0) || !std::isfinite(q)) return Status::Error("coded recording's quantum is not a finite number > 0");
-  BitReader reader(p + kCodecHeaderBytes, bytes - kCodecHeaderBytes);
   const auto corrupt = [&](size_t i) {
     out.clear();
     return Status::Error("coded recording is corrupt at sample " + std::to_string(i));
   };
-  std::vector<int64_t> k(n);
+  size_t at = kCodecHeaderBytes;
   uint64_t z0, f0;
-  if (!reader.varint(z0) || !reader.varint(f0)) return corrupt(0);
-  k[0] = unzigzag(z0);
+  if (!read_varint(p, bytes, at, z0) || !read_varint(p, bytes, at, f0)) return corrupt(0);
+  if (z0 > 2 * static_cast<uint64_t>(kMaxQuantaMagnitude)) return corrupt(0);
+  int64_t k = unzigzag(z0);
   out.resize(n);
-  const auto sample = [&](size_t i, uint64_t fix) {
-    if (std::llabs(k[i]) > kMaxQuantaMagnitude) return false;
-    const int64_t bits = static_cast<int64_t>(static_cast<int32_t>(float_bits(sample_of(k[i], q)))) + unzigzag(fix);
-    if (bits < std::numeric_limits<int32_t>::min() || bits > std::numeric_limits<int32_t>::max()) return false;
-    out[i] = std::bit_cast<float>(static_cast<uint32_t>(static_cast<int32_t>(bits)));
-    return std::isfinite(out[i]);
-  };
-  if (!sample(0, f0)) return corrupt(0);
+  if (!make_sample(k, f0, q, out[0])) return corrupt(0);
+  BitReader reader(p + at, bytes - at);
   for (size_t b = 1; b < n; b += kCodecBlock) {
     const size_t m = std::min(kCodecBlock, static_cast<size_t>(n) - b);
-    uint64_t pd, pf = 0;
-    bool fixes;
-    if (!reader.bits(kParameterBits, pd) || pd > kMaxRiceParameter || !reader.bit(fixes)) return corrupt(b);
-    for (size_t i = b; i < b + m; ++i) {
-      uint64_t zd;
-      if (!get_rice(reader, static_cast<int>(pd), zd)) return corrupt(i);
-      // k_i = k_(i-1) + d_i, every term bounded so that nothing overflows.
-      const int64_t step = unzigzag(zd);
-      if (std::llabs(step) > 2 * kMaxQuantaMagnitude) return corrupt(i);
-      k[i] = k[i - 1] + step;
-    }
-    if (fixes && (!reader.bits(kParameterBits, pf) || pf > kMaxRiceParameter)) return corrupt(b);
-    for (size_t i = b; i < b + m; ++i) {
-      uint64_t fix = 0;
-      if (fixes && !get_rice(reader, static_cast<int>(pf), fix)) return corrupt(i);
-      if (!sample(i, fix)) return corrupt(i);
-    }
+    const size_t bad = decode_block(reader, b, m, q, k, out.data());
+    if (bad != b + m) return corrupt(bad);
   }
   return Status::Ok();
 }
