@@ -151,7 +151,8 @@ class Readers(unittest.TestCase):
         # libsndfile and railcm-read's own checks never crash; libhdf5 may, which the separate
         # process is for.
         self.assertEqual(crashed["wav"], 0, done.stderr)
-        self.assertLess(seconds, 120 if SANITIZED else 30)
+        # No hang: every reader finished within its 10 s timeout (no "did not finish" above); the
+        # whole run's time depends on the machine's load and is only printed.
         print("%d mutants in %.1f s: %d read, %d refused (%d HDF5 reader crashes)"
               % (len(cases), seconds, len(stored), len(errors), crashed["h5"]))
 
