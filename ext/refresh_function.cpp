@@ -1,10 +1,12 @@
-// cm_refresh([batch_size]): computes passage_metrics for every passage that has none or whose
+// cm_refresh([batch_size [, progress]]): computes passage_metrics for every passage that has none or whose
 // method version is older, in batches of batch_size passages (default 128), each batch one
 // transaction (metrics and the daily rollups it touches), so that a kill at any moment loses
 // nothing already committed and the next call resumes. The passages are computed on all cores
 // by workers that live for the whole call, while the connection's thread reads the passages
 // ahead of them and writes each batch as soon as all of its passages are computed (a pipeline:
-// reading, computing and writing overlap). On a terminal it shows progress on stderr. Returns a
+// reading, computing and writing overlap). On a terminal it shows progress on stderr, and it calls
+// the SQL function named by progress with (done, total) before the first batch and after each
+// committed one (the Python package's refresh(conn, progress=...)). Returns a
 // JSON summary.
 // SQLITE_DIRECTONLY; refuses inside an open transaction or a statement that writes.
 #include <unistd.h>
@@ -20,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <system_error>
@@ -582,10 +585,30 @@ AlertCounts finish_refresh(const Call& call, sqlite3* db, DailyRollup& rollup, l
   return alerts;
 }
 
+// cm_refresh's second argument: the name of an SQL function of two arguments, called as
+// name(done, total). Checked here, before any work, so that a name of no such function fails
+// at once.
+std::string progress_sql(const Call& call, sqlite3* db) {
+  const std::string name(call.text(1, "progress"));
+  std::string sql = "SELECT \"";
+  for (const char c : name) sql += c == '"' ? std::string("\"\"") : std::string(1, c);
+  sql += "\"(?1, ?2)";
+  sqlite3_stmt* probe = nullptr;
+  const int rc = sqlite3_prepare_v2(db, sql.c_str(), -1, &probe, nullptr);
+  sqlite3_finalize(probe);
+  if (rc != SQLITE_OK || name.empty() || name.find('\0') != std::string::npos) {
+    call.fail_arg(1, "progress", "must name an SQL function of two arguments (done, total), found '" + name + "': " +
+                                     (rc != SQLITE_OK ? sqlite3_errmsg(db) : "an empty name"));
+  }
+  return sql;
+}
+
 void cm_refresh(Call& call) {
   sqlite3* db = sqlite3_context_db_handle(call.context());
   const long long batch = call.has(0) ? call.integer(0, "batch_size") : kDefaultBatch;
   if (batch < 1 || batch > 100000) call.fail_arg(0, "batch_size", "must be between 1 and 100000, found " + std::to_string(batch));
+  std::optional<Statement> progress_call;
+  if (call.has(1)) progress_call.emplace(call, db, progress_sql(call, db));
   require_autocommit(call, db);
   const UntrustedSchema untrusted(db);
   const MinimumBusyTimeout busy_wait(call, db);
@@ -623,8 +646,19 @@ void cm_refresh(Call& call) {
   // Ctrl-C in the shell (sqlite3_interrupt) makes the next statement fail: what the current
   // batch had written is rolled back by its Transaction, what earlier batches wrote stays, and
   // the passages computed for later batches are dropped.
+  // The caller's progress function: (0, total) first, then (done, total) after each committed batch.
+  const auto report = [&] {
+    if (!progress_call) return;
+    sqlite3_bind_int64(progress_call->get(), 1, totals.done);
+    sqlite3_bind_int64(progress_call->get(), 2, static_cast<long long>(todo.size()));
+    while (progress_call->step()) {
+    }
+    progress_call->reset();
+  };
   try {
+    report();
     refresh_passages(call, db, todo, static_cast<size_t>(batch), rollup, totals, [&] {
+      report();
       if (!terminal) return;
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double rate = static_cast<double>(totals.done) / std::max(seconds, 1e-9);
@@ -661,7 +695,7 @@ void cm_refresh(Call& call) {
 
 const std::vector<ScalarFunction>& refresh_functions() {
   static const std::vector<ScalarFunction> table = {
-      {"cm_refresh", guarded<cm_refresh>, 0, 1, kDirectOnly},
+      {"cm_refresh", guarded<cm_refresh>, 0, 2, kDirectOnly},
   };
   return table;
 }

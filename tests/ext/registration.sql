@@ -37,7 +37,7 @@ INSERT INTO expected_function VALUES
   ('cm_cabin_bogie', 's', 3, 'catalogue'), ('cm_cabin_bogie', 's', 4, 'catalogue'),
   ('cm_metrics', 's', 2, 'catalogue'), ('cm_metrics', 's', 3, 'catalogue'),
   ('railcm_migrate', 's', 0, 'direct'),
-  ('cm_refresh', 's', 0, 'direct'), ('cm_refresh', 's', 1, 'direct'),
+  ('cm_refresh', 's', 0, 'direct'), ('cm_refresh', 's', 1, 'direct'), ('cm_refresh', 's', 2, 'direct'),
   ('cm_retention', 's', 0, 'direct'), ('cm_retention', 's', 1, 'direct'),
   ('cm_alert_ack', 's', 2, 'direct'), ('cm_alert_ack', 's', 3, 'direct'),
   ('cm_alert_comment', 's', 3, 'direct'),
