@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.25)
-project(railcm VERSION 0.1.0 LANGUAGES C CXX)
+# The one version number (VERSION): railcm_version(), the Debian package, the Python package
+# (pyproject.toml) and the git tag v<version> (docs/install.md).
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/VERSION RAILCM_VERSION_TEXT LIMIT_COUNT 1)
+project(railcm VERSION ${RAILCM_VERSION_TEXT} LANGUAGES C CXX)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/VERSION)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

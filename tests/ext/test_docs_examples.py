@@ -16,7 +16,7 @@ import sqlite3
 import unittest
 from decimal import Decimal, InvalidOperation
 
-from railcm_test_util import SOURCE_DIR, connect
+from railcm_test_util import BUILD_DIR, SOURCE_DIR, connect
 
 DOC = os.path.join(SOURCE_DIR, "docs", "functions.md")
 
@@ -195,8 +195,14 @@ class DocsExamples(unittest.TestCase):
         conn.close()
 
     def test_version_is_the_project_version(self):
-        with open(os.path.join(SOURCE_DIR, "CMakeLists.txt"), encoding="utf-8") as f:
-            version = re.search(r"project\(railcm VERSION ([0-9.]+)", f.read()).group(1)
+        """One version: the file VERSION, CMake's project version (as the build's cache holds it)
+        and railcm_version() (docs/install.md)."""
+        with open(os.path.join(SOURCE_DIR, "VERSION"), encoding="utf-8") as f:
+            version = f.read().strip()
+        self.assertRegex(version, r"^[0-9]+\.[0-9]+\.[0-9]+$")
+        with open(os.path.join(BUILD_DIR, "CMakeCache.txt"), encoding="utf-8") as f:
+            cached = re.search(r"^CMAKE_PROJECT_VERSION:STATIC=(.*)$", f.read(), re.M).group(1)
+        self.assertEqual(cached, version)
         conn = connect()
         self.assertEqual(conn.execute("SELECT railcm_version()").fetchone()[0], version)
         conn.close()
