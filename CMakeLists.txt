@@ -143,6 +143,8 @@ file(GLOB RAILCM_READER_SOURCES CONFIGURE_DEPENDS readers/*.cpp)
 add_executable(railcm-read ${RAILCM_READER_SOURCES})
 target_link_libraries(railcm-read PRIVATE railcm_io PkgConfig::HDF5 PkgConfig::SNDFILE)
 
+include(cmake/install.cmake)
+
 enable_testing()
 add_subdirectory(tests)
 # Geometry tests use the fixture generator; the 7 x 19 simulation study (tests/core/geo/*.cc, not

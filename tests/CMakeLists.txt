@@ -95,3 +95,18 @@ foreach(script ${py_tests})
   set_tests_properties(py.${name} PROPERTIES ENVIRONMENT "${sql_env}" LABELS "python" TIMEOUT 900
                        COST ${cost})
 endforeach()
+
+# tests/install: cmake --install into a temporary prefix with the demo run from there, and the
+# Debian package (cpack, dpkg-deb, dpkg -i, dpkg -P): on the Release build only, not under the
+# sanitizers (they test the install, not the code, and the package is built from Release).
+if(NOT RAILCM_SANITIZE)
+  file(GLOB install_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/install/test_*.py)
+  foreach(script ${install_tests})
+    get_filename_component(name ${script} NAME_WE)
+    string(REPLACE "test_" "" short ${name})
+    add_test(NAME install.${short} COMMAND ${RAILCM_PYTHON} -m unittest -v ${name}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/install)
+    set_tests_properties(install.${short} PROPERTIES ENVIRONMENT "${sql_env}" LABELS "install" TIMEOUT 900
+                         COST 60)
+  endforeach()
+endif()
