@@ -255,6 +255,7 @@ class WithDatabase(unittest.TestCase):
         conn.close()
 
 
+@unittest.skipIf("asan" in os.environ.get("LD_PRELOAD", ""), "packaging, not the extension's code: Release only")
 class PipInstall(unittest.TestCase):
     def test_pip_installs_the_checkout(self):
         """pip install --no-deps --no-build-isolation, as docs/python.md says, into a target

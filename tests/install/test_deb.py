@@ -6,8 +6,9 @@
     owns that library on this machine;
   - its version, VERSION's;
   - dpkg -i, the extension loaded from its installed path by the sqlite3 shell and by
-    /usr/bin/python3's `import railcm` with no variable naming it, railcm-ingest --help from
-    /usr/bin, then dpkg -P, after which no file of it is left.
+    /usr/bin/python3's `import railcm` with no variable naming it, railcm-ingest --help and the
+    demo (1 passage per crossing and day) from /usr/bin, then dpkg -P, after which no file of
+    it is left.
 Installing needs root (dpkg) and a machine without a railcm package of its own: otherwise that
 part is skipped and says why (CI runs as root on a fresh machine). Runs of this test on one
 machine take turns (flock). Release build only."""
@@ -159,6 +160,14 @@ class DebianPackage(unittest.TestCase):
             helped = run(["/usr/bin/railcm-ingest", "--help"], cwd=self.tmp, env=clean_env())
             self.assertEqual(helped.returncode, 0, helped.stderr)
             self.assertIn("MANIFEST", helped.stdout)
+            # The demo from the installed files, at 1 passage per crossing and day.
+            start = time.time()
+            demo = run(["railcm-demo", "demo.db", "1", "3"], cwd=self.tmp, timeout=600,
+                       env=dict(clean_env(), PATH="/usr/bin:/bin"))
+            print("railcm-demo from the package took %.1f s" % (time.time() - start))
+            self.assertEqual(demo.returncode, 0, demo.stdout[-2000:] + demo.stderr[-2000:])
+            self.assertRegex(demo.stdout, r"540 passages, \d+ with a cabin-car window")
+            self.assertTrue(os.path.isfile(os.path.join(self.tmp, "demo.html")))
         finally:
             removed = run(["dpkg", "-P", "railcm"])
         self.assertEqual(removed.returncode, 0, removed.stdout + removed.stderr)
