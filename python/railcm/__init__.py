@@ -14,7 +14,7 @@ import sqlite3
 import urllib.parse
 
 __all__ = ["Error", "ExtensionError", "EXTENSION_ENV", "connect", "default_extension",
-           "extension_candidates", "recording", "refresh", "version"]
+           "extension_candidates", "load_extension", "recording", "refresh", "version"]
 
 EXTENSION_ENV = "RAILCM_EXTENSION"
 MODES = ("ro", "rw", "rwc")

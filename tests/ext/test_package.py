@@ -14,6 +14,7 @@
 import json
 import os
 import shutil
+import signal
 import sqlite3
 import subprocess
 import sys
@@ -242,6 +243,45 @@ class WithDatabase(unittest.TestCase):
         self.assertEqual(conn.execute("SELECT count(*) FROM passage_metrics").fetchone()[0], 4)
         self.assertEqual(railcm.refresh(conn)["done"], 8)  # the next call resumes
         conn.close()
+
+    def test_ctrl_c_during_a_refresh_with_progress(self):
+        """SIGINT reaches Python at the next progress call: the refresh stops there with
+        KeyboardInterrupt, the batches before it committed."""
+        path = os.path.join(self.tmp, "sigint.db")
+        shutil.copy(self.template, path)
+        code = """
+import sys, time
+sys.path.insert(0, %r)
+import railcm
+conn = railcm.connect(%r, %r, mode="rw")
+def progress(done, total):
+    print("progress", done, total, flush=True)
+    if done:
+        time.sleep(0.5)
+try:
+    railcm.refresh(conn, progress, batch_size=2)
+    print("finished")
+except KeyboardInterrupt:
+    print("interrupted", conn.execute("SELECT count(*) FROM passage_metrics").fetchone()[0])
+""" % (os.path.join(SOURCE_DIR, "python"), path, EXT)
+        proc = subprocess.Popen([PYTHON, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        lines = []
+        while True:
+            line = proc.stdout.readline()
+            lines.append(line.strip())
+            if line.startswith("progress 2 ") or not line:
+                break
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+        lines += out.strip().split("\n")
+        self.assertEqual(proc.returncode, 0, err)
+        self.assertIn("progress 2 12", lines)
+        self.assertNotIn("finished", lines)
+        interrupted = [line for line in lines if line.startswith("interrupted")]
+        self.assertEqual(len(interrupted), 1, lines)
+        committed = int(interrupted[0].split()[1])
+        self.assertTrue(2 <= committed < 12, lines)
+        self.assertEqual(committed % 2, 0, "whole batches only")
 
     def test_refresh_without_progress_and_a_bad_progress_name(self):
         conn = self.fresh("plain.db")
