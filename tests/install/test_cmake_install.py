@@ -2,7 +2,8 @@
   - the prefix holds the extension, its reader and the demo's programs in lib/railcm, the
     scripts in bin, the SQL files in share/railcm/sql, the Python package in
     lib/python3/dist-packages and the docs in share/doc/railcm, and no test program;
-  - one version: VERSION, CMake's project version, the installed railcm_version();
+  - one version: VERSION, CMake's project version, the installed railcm_version(), the first
+    section of CHANGELOG.md;
   - the installed scripts find the installed package and extension with no variable naming
     either, run from a folder outside the checkout;
   - railcm-demo from the prefix at 1 passage per crossing and day makes the database (540
@@ -86,6 +87,9 @@ class CmakeInstall(unittest.TestCase):
         done = subprocess.run(["sqlite3", ":memory:", ".load %s/lib/railcm/railcm" % self.prefix,
                                "SELECT railcm_version()"], capture_output=True, text=True, timeout=60)
         self.assertEqual((done.returncode, done.stdout.strip()), (0, VERSION), done.stderr)
+        with open(os.path.join(self.prefix, "share/doc/railcm/CHANGELOG.md"), encoding="utf-8") as f:
+            headings = re.findall(r"^## (\S+)", f.read(), re.M)
+        self.assertEqual(headings[:1], [VERSION], "CHANGELOG.md's first section is not this version's")
 
     def test_the_license_is_apache_2(self):
         with open(os.path.join(self.prefix, "share/doc/railcm/LICENSE"), encoding="utf-8") as f:

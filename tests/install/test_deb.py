@@ -46,6 +46,17 @@ def depends_names(field):
     return names
 
 
+def dpkg(*args):
+    """dpkg with args, tried again for up to 120 s while another process (an apt-get of
+    scripts/install-deps) holds dpkg's lock."""
+    deadline = time.time() + 120
+    while True:
+        done = run(["dpkg", *args])
+        if done.returncode == 0 or "lock" not in done.stderr or time.time() > deadline:
+            return done
+        time.sleep(2)
+
+
 def installed(package):
     done = run(["dpkg-query", "-W", "-f=${Status}", package])
     return done.returncode == 0 and "install ok installed" in done.stdout
@@ -143,7 +154,7 @@ class DebianPackage(unittest.TestCase):
             self.skipTest("a railcm package is already installed on this machine; not replacing it")
         missing = sorted(n for n in depends_names(self.field("Depends")) if not installed(n))
         self.assertEqual(missing, [], "dependencies not installed here (scripts/install-deps installs them)")
-        done = run(["dpkg", "-i", self.deb])
+        done = dpkg("-i", self.deb)
         try:
             self.assertEqual(done.returncode, 0, done.stdout + done.stderr)
             self.assertTrue(installed("railcm"))
@@ -169,7 +180,7 @@ class DebianPackage(unittest.TestCase):
             self.assertRegex(demo.stdout, r"540 passages, \d+ with a cabin-car window")
             self.assertTrue(os.path.isfile(os.path.join(self.tmp, "demo.html")))
         finally:
-            removed = run(["dpkg", "-P", "railcm"])
+            removed = dpkg("-P", "railcm")
         self.assertEqual(removed.returncode, 0, removed.stdout + removed.stderr)
         self.assertFalse(installed("railcm"))
         left = [f for f in self.files if os.path.lexists(f)]
