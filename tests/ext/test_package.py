@@ -31,6 +31,7 @@ import railcm  # noqa: E402
 
 PYTHON = "/usr/bin/python3"
 VERSION = open(os.path.join(SOURCE_DIR, "VERSION"), encoding="utf-8").read().strip()
+SANITIZED = "asan" in os.environ.get("LD_PRELOAD", "")
 CODED_MAGIC = bytes([0x43, 0x52, 0xC0, 0x7F])  # a float32 NaN: no raw recording starts so
 
 
@@ -129,6 +130,37 @@ class Connect(unittest.TestCase):
         self.assertIn("cannot load extensions", message)
         self.assertIn("enable_load_extension", message)
         self.assertNotIn("\n", message)
+
+    @unittest.skipIf(SANITIZED, "another interpreter under the sanitizer's LD_PRELOAD: Release only")
+    def test_a_real_python_without_extension_loading(self):
+        """Any python3 on PATH other than Debian's whose sqlite3 cannot load extensions (a
+        self-built one, as pyenv builds by default): connect() and a script run with it say so
+        in one line."""
+        without = None
+        for folder in os.environ.get("PATH", "").split(os.pathsep):
+            candidate = os.path.join(folder, "python3")
+            if not os.access(candidate, os.X_OK) or os.path.realpath(candidate) == os.path.realpath(PYTHON):
+                continue
+            probe = subprocess.run([candidate, "-c", "import sqlite3; print(hasattr(sqlite3.Connection, "
+                                    "'enable_load_extension'))"], capture_output=True, text=True, timeout=60)
+            if probe.returncode == 0 and probe.stdout.strip() == "False":
+                without = candidate
+                break
+        if without is None:
+            self.skipTest("no python3 on PATH whose sqlite3 lacks extension loading")
+        code = ("import sys; sys.path.insert(0, %r); import railcm\ntry:\n    railcm.connect(':memory:', %r)\n"
+                "except railcm.ExtensionError as e:\n    print(e)" % (os.path.join(SOURCE_DIR, "python"), EXT))
+        done = subprocess.run([without, "-c", code], capture_output=True, text=True, timeout=60)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn("sqlite3 module cannot load extensions", done.stdout)
+        db = os.path.join(self.tmp, "any.db")
+        sqlite3.connect(db).close()
+        report = subprocess.run([without, os.path.join(SOURCE_DIR, "scripts", "railcm-report"), db,
+                                 os.path.join(self.tmp, "out.html")], capture_output=True, text=True, timeout=60)
+        self.assertEqual(report.returncode, 2, report.stderr)
+        self.assertEqual(len(report.stderr.splitlines()), 1, report.stderr)
+        self.assertIn("cannot load extensions", report.stderr)
+        print("%s: %s" % (without, report.stderr.strip()))
 
     def test_untrusted_by_default_and_loading_off_afterwards(self):
         conn = railcm.connect(":memory:", EXT)
@@ -295,7 +327,7 @@ except KeyboardInterrupt:
         conn.close()
 
 
-@unittest.skipIf("asan" in os.environ.get("LD_PRELOAD", ""), "packaging, not the extension's code: Release only")
+@unittest.skipIf(SANITIZED, "packaging, not the extension's code: Release only")
 class PipInstall(unittest.TestCase):
     def test_pip_installs_the_checkout(self):
         """pip install --no-deps --no-build-isolation, as docs/python.md says, into a target
