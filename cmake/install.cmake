@@ -42,8 +42,12 @@ set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_VENDOR railcm)
 set(CPACK_PACKAGE_CONTACT "railcm maintainers <railcm@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "condition monitoring of railway crossings inside SQLite")
-set(CPACK_PACKAGE_DESCRIPTION
-    "A loadable SQLite extension that computes, from sleeper-accelerometer recordings, the train speed, saturation, the reconstructed sleeper displacement and the crossing condition indicator, with a vertical vehicle-track simulator; the monitoring database's schema, the ingest, report, notification and worker scripts, a demo and a Python package.")
+string(CONCAT CPACK_PACKAGE_DESCRIPTION
+       "A loadable SQLite extension that computes, from sleeper-accelerometer\n"
+       "recordings, the train speed, saturation, the reconstructed sleeper\n"
+       "displacement and the crossing condition indicator, with a vertical\n"
+       "vehicle-track simulator; the monitoring database's schema, the ingest,\n"
+       "report, notification and worker scripts, a demo and a Python package.")
 set(CPACK_RESOURCE_FILE_LICENSE ${PROJECT_SOURCE_DIR}/LICENSE)
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
