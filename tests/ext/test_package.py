@@ -7,7 +7,8 @@
     modes 'rw' and 'ro' neither create nor (ro) write;
   - recording() returns a passage's samples bit for bit, raw float32 or coded (ts_encode);
   - refresh() calls progress(done, total) before the first batch and after each committed one,
-    an exception it raises stops the refresh with the batches committed and is raised again;
+    an exception it raises (Ctrl-C too) stops the refresh with the batches committed and is
+    raised again; with progress and small batches it writes the output test_output_hashes.py pins;
   - pip install --no-deps --no-build-isolation of the checkout (Debian's pip and setuptools)
     installs the package with the version of VERSION, which railcm_version() gives too.
 """
@@ -24,7 +25,8 @@ from unittest import mock
 
 import numpy as np
 
-from railcm_test_util import EXT, SOURCE_DIR, synth_database
+from railcm_test_util import EXT, SOURCE_DIR, check_output_hash, synth_database
+from test_output_hashes import stable_columns
 
 sys.path.insert(0, os.path.join(SOURCE_DIR, "python"))
 import railcm  # noqa: E402
@@ -258,6 +260,24 @@ class WithDatabase(unittest.TestCase):
         with self.assertRaisesRegex(sqlite3.OperationalError, "user-defined function raised exception"):
             conn.execute("SELECT railcm_python_progress(1, 2)").fetchone()  # left calling no progress
         self.assertEqual(len(seen), calls)
+        conn.close()
+
+    @unittest.skipIf(SANITIZED, "the pinned hashes are the Release build's")
+    def test_refresh_with_progress_gives_the_pinned_output(self):
+        """refresh() with a progress function and batches of 5 writes what cm_refresh() alone
+        writes: the hashes test_output_hashes.py pins for the same passages."""
+        tmp = tempfile.mkdtemp(prefix="railcm-package-hash-", dir=self.tmp)
+        conn = railcm.connect(synth_database(tmp, 4, 2024, 2), EXT, mode="rw")
+        calls = []
+        summary = railcm.refresh(conn, lambda done, total: calls.append(done), batch_size=5)
+        self.assertEqual(calls, list(range(0, summary["done"], 5)) + [summary["done"]])
+        metrics = conn.execute("SELECT %s FROM passage_metrics ORDER BY passage_id" %
+                               stable_columns(conn, "passage_metrics", {"computed_at"})).fetchall()
+        self.assertGreaterEqual(len(metrics), 24)
+        check_output_hash(self, "refresh.passage_metrics", metrics)
+        daily = conn.execute("SELECT %s FROM crossing_daily ORDER BY crossing_id, sensor_id, day, train_type" %
+                             stable_columns(conn, "crossing_daily", set())).fetchall()
+        check_output_hash(self, "refresh.crossing_daily", daily)
         conn.close()
 
     def test_an_exception_in_progress_stops_the_refresh_and_is_raised(self):
