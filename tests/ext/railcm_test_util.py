@@ -133,10 +133,11 @@ def synth_passages(n_per_crossing, seed):
     return rows
 
 
-def synth_database(tmp, passages_per_crossing, seed, days):
+def synth_database(tmp, passages_per_crossing, seed, days, raw=False):
     """A monitoring database made as the README makes one, in the folder tmp: railcm-synth's
     recordings of the fixture crossings (passages_per_crossing over days, seed), sql/schema.sql,
-    the default alert rules, the crossings imported and the manifest ingested. Returns its path."""
+    the default alert rules, the crossings imported and the manifest ingested (coded, or float32
+    with raw). Returns its path."""
     db = os.path.join(tmp, "synth.db")
     out = os.path.join(tmp, "recordings")
     subprocess.run([SYNTH, "--crossings", CROSSINGS_CSV, "--out", out, "--passages", str(passages_per_crossing),
@@ -146,8 +147,8 @@ def synth_database(tmp, passages_per_crossing, seed, days):
                     ".read " + os.path.join(SOURCE_DIR, "sql", "alert_rules.sql"),
                     ".import --csv --skip 1 " + CROSSINGS_CSV + " crossings"], check=True, capture_output=True,
                    timeout=120)
-    subprocess.run([os.path.join(SOURCE_DIR, "scripts", "railcm-ingest"), db, os.path.join(out, "manifest.csv")],
-                   check=True, capture_output=True, timeout=300, env=dict(os.environ, RAILCM_EXT=EXT))
+    subprocess.run([os.path.join(SOURCE_DIR, "scripts", "railcm-ingest"), db, os.path.join(out, "manifest.csv")]
+                   + (["--raw"] if raw else []), check=True, capture_output=True, timeout=300, env=dict(os.environ, RAILCM_EXT=EXT))
     return db
 
 

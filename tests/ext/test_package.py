@@ -203,7 +203,7 @@ class WithDatabase(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.mkdtemp(prefix="railcm-package-db-")
-        cls.template = synth_database(cls.tmp, 2, 7, 1)  # 12 passages
+        cls.template = synth_database(cls.tmp, 2, 7, 1, raw=True)  # 12 passages, float32
 
     @classmethod
     def tearDownClass(cls):
