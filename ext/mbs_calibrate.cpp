@@ -305,15 +305,7 @@ std::string run_calibration(const Call& call, sqlite3* db, const std::string& cr
   base.time_step = calib::kCalibrationTimeStep;
   base.element_length = calib::kCalibrationElementLength;
   for (const JsonMember& m : o.sim_overrides) {
-    Status s = Status::Ok();
-    if (const auto* number = std::get_if<double>(&m.value)) {
-      s = sim::set_param(base, m.key, *number);
-    } else if (const auto* text = std::get_if<std::string>(&m.value)) {
-      s = sim::set_param(base, m.key, std::string_view(*text));
-    } else {
-      s = Status::Error("key \"" + m.key + "\" must be a number or a string");
-    }
-    if (!s.ok()) call.fail("options_json: " + s.message());
+    if (const Status s = calib::apply_param(m, base); !s.ok()) call.fail("options_json: " + s.message());
   }
   if (const Status v = base.validate(); !v.ok()) call.fail("crossing '" + crossing_id + "': " + v.message());
 

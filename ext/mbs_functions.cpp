@@ -7,6 +7,7 @@
 #include <numbers>
 #include <string>
 
+#include "core/calib/params_text.hpp"
 #include "core/format.hpp"
 #include "core/io/json_object.hpp"
 #include "core/sim/sim_params.hpp"
@@ -47,15 +48,7 @@ RunInput params_arg(const Call& call, int i) {
     }
     if (m.key == "move" && text) move_key = *text;
     if (m.key.rfind("dip_", 0) == 0) dip_keys = true;
-    Status s = Status::Ok();
-    if (const auto* number = std::get_if<double>(&m.value)) {
-      s = sim::set_param(params, m.key, *number);
-    } else if (text) {
-      s = sim::set_param(params, m.key, std::string_view(*text));
-    } else {
-      s = Status::Error("key \"" + m.key + "\" must be a number or a string");
-    }
-    if (!s.ok()) call.fail_arg(i, "params_json", s.message());
+    if (const Status s = calib::apply_param(m, params); !s.ok()) call.fail_arg(i, "params_json", s.message());
   }
   if (!direction.empty()) {
     const Status d = check_direction(direction);

@@ -96,15 +96,7 @@ ReferenceOptions parse_options(const Call& call, std::string_view text) {
 
 void apply_overrides(const Call& call, const std::vector<JsonMember>& overrides, sim::SimParams& p) {
   for (const JsonMember& m : overrides) {
-    Status s = Status::Ok();
-    if (const auto* number = std::get_if<double>(&m.value)) {
-      s = sim::set_param(p, m.key, *number);
-    } else if (const auto* text = std::get_if<std::string>(&m.value)) {
-      s = sim::set_param(p, m.key, std::string_view(*text));
-    } else {
-      s = Status::Error("key \"" + m.key + "\" must be a number or a string");
-    }
-    if (!s.ok()) call.fail("options_json: " + s.message());
+    if (const Status s = calib::apply_param(m, p); !s.ok()) call.fail("options_json: " + s.message());
   }
 }
 

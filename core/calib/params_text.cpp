@@ -91,16 +91,14 @@ std::string params_json(const sim::SimParams& params, bool only_changed) {
 Status apply_params_json(std::string_view json, sim::SimParams& params) {
   std::vector<JsonMember> members;
   RAILCM_RETURN_IF_ERROR(parse_flat_json_object(json, members));
-  for (const JsonMember& m : members) {
-    if (const auto* number = std::get_if<double>(&m.value)) {
-      RAILCM_RETURN_IF_ERROR(sim::set_param(params, m.key, *number));
-    } else if (const auto* text = std::get_if<std::string>(&m.value)) {
-      RAILCM_RETURN_IF_ERROR(sim::set_param(params, m.key, std::string_view(*text)));
-    } else {
-      return Status::Error("key \"" + m.key + "\" must be a number or a string");
-    }
-  }
+  for (const JsonMember& m : members) RAILCM_RETURN_IF_ERROR(apply_param(m, params));
   return Status::Ok();
+}
+
+Status apply_param(const JsonMember& m, sim::SimParams& params) {
+  if (const auto* number = std::get_if<double>(&m.value)) return sim::set_param(params, m.key, *number);
+  if (const auto* text = std::get_if<std::string>(&m.value)) return sim::set_param(params, m.key, std::string_view(*text));
+  return Status::Error("key \"" + m.key + "\" must be a number or a string");
 }
 
 std::string fnv1a_hex(std::string_view bytes) {

@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/io/json_object.hpp"
 #include "core/sim/sim_params.hpp"
 #include "core/sim/wheel_trajectory.hpp"
 #include "core/status.hpp"
@@ -21,6 +22,9 @@ std::string params_json(const sim::SimParams& params, bool only_changed);
 // Applies a flat JSON object of simulator keys on top of params (set_param per member).
 // Errors name the key.
 Status apply_params_json(std::string_view json, sim::SimParams& params);
+// One member of such an object: set_param with its number or text; another value is an error
+// naming the key.
+Status apply_param(const JsonMember& member, sim::SimParams& params);
 
 // 64-bit FNV-1a, as 16 hex digits.
 std::string fnv1a_hex(std::string_view bytes);
