@@ -41,16 +41,8 @@ def run_bench(*extra):
     return done.stdout
 
 
-@unittest.skipUnless(os.path.exists(BENCH), "bench_train_recognition is not built (sanitized build)")
-class RecognitionStudy(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.out = run_bench()
-
-    def test_at_least_500_passages(self):
-        catalogue = share(self.out, "catalogue trains recognised right:")[1]
-        foreign = share(self.out, "foreign trains read 'unknown':")[1]
-        self.assertGreaterEqual(catalogue + foreign, 500)
+class SpeedsAndForeignTrains:
+    """What holds on either traffic: no wrong speed, 99 % of the foreign trains 'unknown'."""
 
     def test_no_speed_off_by_more_than_1_percent(self):
         m = re.search(r"; (\d+) passages beyond 1 %", self.out)
@@ -60,6 +52,18 @@ class RecognitionStudy(unittest.TestCase):
     def test_foreign_trains_are_unknown(self):
         right, of = share(self.out, "foreign trains read 'unknown':")
         self.assertGreaterEqual(right, 0.99 * of)
+
+
+@unittest.skipUnless(os.path.exists(BENCH), "bench_train_recognition is not built (sanitized build)")
+class RecognitionStudy(SpeedsAndForeignTrains, unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.out = run_bench()
+
+    def test_at_least_500_passages(self):
+        catalogue = share(self.out, "catalogue trains recognised right:")[1]
+        foreign = share(self.out, "foreign trains read 'unknown':")[1]
+        self.assertGreaterEqual(catalogue + foreign, 500)
 
     def test_catalogue_trains_on_unclipped_recordings(self):
         right, of = share(self.out, "  unclipped recordings (target >= 99 %): ")
@@ -73,19 +77,10 @@ class RecognitionStudy(unittest.TestCase):
 
 
 @unittest.skipUnless(os.path.exists(BENCH), "bench_train_recognition is not built (sanitized build)")
-class RecognitionStudyWithReportedTypes(unittest.TestCase):
+class RecognitionStudyWithReportedTypes(SpeedsAndForeignTrains, unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.out = run_bench("--reported")
-
-    def test_no_speed_off_by_more_than_1_percent(self):
-        m = re.search(r"; (\d+) passages beyond 1 %", self.out)
-        self.assertIsNotNone(m, self.out)
-        self.assertEqual(int(m.group(1)), 0)
-
-    def test_foreign_trains_are_unknown(self):
-        right, of = share(self.out, "foreign trains read 'unknown':")
-        self.assertGreaterEqual(right, 0.99 * of)
 
     def test_catalogue_trains(self):
         right, of = share(self.out, "catalogue trains recognised right:")
