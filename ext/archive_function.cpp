@@ -207,16 +207,9 @@ void cm_archive(Call& call) {
     progress("cm_archive", archived, terminal);
   }
   if (terminal && archived > 0) std::fputc('\n', stderr);
-  long long freed = 0;
-  const bool incremental = query_int(call, db, "PRAGMA main.auto_vacuum") == 2;
-  if (!o.dry_run && incremental) {
-    const long long before = query_int(call, db, "PRAGMA main.page_count");
-    exec_or_fail(call, db, "PRAGMA main.incremental_vacuum");
-    freed = before - query_int(call, db, "PRAGMA main.page_count");
-  }
+  const FreedPages freed = give_back_free_pages(call, db, o.dry_run);
   call.result_text("{\"archived\":" + std::to_string(archived) + ",\"bytes\":" + std::to_string(bytes) +
-                   ",\"dry_run\":" + (o.dry_run ? "true" : "false") + ",\"freed_pages\":" + std::to_string(freed) +
-                   ",\"vacuum\":\"" + (incremental ? "incremental" : "needed") + "\"}");
+                   ",\"dry_run\":" + (o.dry_run ? "true" : "false") + "," + freed.json() + "}");
 }
 
 struct RestoreSummary {

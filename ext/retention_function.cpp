@@ -170,19 +170,12 @@ void cm_retention(Call& call) {
   const MinimumBusyTimeout busy_wait(call, db);
   const std::vector<long long> ids = recordings_to_drop(call, db, o);
   const long long dropped = o.dry_run ? 0 : drop_recordings(call, db, ids, o.batch);
-  long long freed = 0;
-  const bool incremental = query_int(call, db, "PRAGMA auto_vacuum") == 2;
-  if (!o.dry_run && incremental) {
-    const long long before = query_int(call, db, "PRAGMA page_count");
-    exec_or_fail(call, db, "PRAGMA incremental_vacuum");
-    freed = before - query_int(call, db, "PRAGMA page_count");
-  }
+  const FreedPages freed = give_back_free_pages(call, db, o.dry_run);
   const long long stored = query_int(call, db, "SELECT count(*) FROM passages WHERE accel IS NOT NULL");
   const long long kept = o.dry_run ? stored - static_cast<long long>(ids.size()) : stored;
   call.result_text("{\"dropped\":" + std::to_string(o.dry_run ? static_cast<long long>(ids.size()) : dropped) +
                    ",\"kept\":" + std::to_string(kept) + ",\"dry_run\":" + (o.dry_run ? "true" : "false") +
-                   ",\"freed_pages\":" + std::to_string(freed) + ",\"vacuum\":\"" +
-                   (incremental ? "incremental" : "needed") + "\"}");
+                   "," + freed.json() + "}");
 }
 
 }  // namespace

@@ -50,6 +50,21 @@ void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* wh
   }
 }
 
+FreedPages give_back_free_pages(const Call& call, sqlite3* db, bool dry_run) {
+  FreedPages out;
+  out.incremental = query_int(call, db, "PRAGMA main.auto_vacuum") == 2;
+  if (!dry_run && out.incremental) {
+    const long long before = query_int(call, db, "PRAGMA main.page_count");
+    exec_or_fail(call, db, "PRAGMA main.incremental_vacuum");
+    out.pages = before - query_int(call, db, "PRAGMA main.page_count");
+  }
+  return out;
+}
+
+std::string FreedPages::json() const {
+  return "\"freed_pages\":" + std::to_string(pages) + ",\"vacuum\":\"" + (incremental ? "incremental" : "needed") + "\"";
+}
+
 long long query_int(const Call& call, sqlite3* db, const char* sql) {
   Statement statement(call, db, sql);
   return statement.step() ? sqlite3_column_int64(statement.get(), 0) : 0;

@@ -45,6 +45,16 @@ void exec_or_fail(const Call& call, sqlite3* db, const char* sql, const char* wh
 // The first column of the first row as an integer (0 when there is no row).
 long long query_int(const Call& call, sqlite3* db, const char* sql);
 
+// The main database's free pages given back to the file system (PRAGMA incremental_vacuum) after
+// recordings were dropped; a database without auto_vacuum = INCREMENTAL needs a VACUUM first.
+struct FreedPages {
+  bool incremental = false;  // auto_vacuum is INCREMENTAL
+  long long pages = 0;       // given back (0 on a dry run)
+  // The summary's "freed_pages" and "vacuum" ('incremental', or 'needed') members.
+  std::string json() const;
+};
+FreedPages give_back_free_pages(const Call& call, sqlite3* db, bool dry_run);
+
 // A prepared statement that finalizes itself; failures become the function's SQL error
 // ("<fn>: SQL: <sqlite message>").
 class Statement {
