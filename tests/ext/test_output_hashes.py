@@ -21,6 +21,18 @@ def stable_columns(conn, table, leave_out):
     return ", ".join(n for n in names if n not in leave_out)
 
 
+def check_refresh_outputs(test, conn):
+    """The refreshed passages' metrics and rollups against their pinned hashes."""
+    metrics = conn.execute("SELECT %s FROM passage_metrics ORDER BY passage_id" %
+                           stable_columns(conn, "passage_metrics", {"computed_at"})).fetchall()
+    test.assertGreaterEqual(len(metrics), 24)
+    check_output_hash(test, "refresh.passage_metrics", metrics)
+    daily = conn.execute("SELECT %s FROM crossing_daily ORDER BY crossing_id, sensor_id, day, train_type" %
+                         stable_columns(conn, "crossing_daily", set())).fetchall()
+    test.assertGreater(len(daily), 0)
+    check_output_hash(test, "refresh.crossing_daily", daily)
+
+
 @unittest.skipIf(SANITIZED, "the pinned hashes are the Release build's")
 class OutputHashes(unittest.TestCase):
     @classmethod
@@ -34,14 +46,7 @@ class OutputHashes(unittest.TestCase):
     def test_refresh(self):
         conn = connect(synth_database(self.tmp, 4, 2024, 2), autocommit=True)
         conn.execute("SELECT cm_refresh()").fetchall()
-        metrics = conn.execute("SELECT %s FROM passage_metrics ORDER BY passage_id" %
-                               stable_columns(conn, "passage_metrics", {"computed_at"})).fetchall()
-        self.assertGreaterEqual(len(metrics), 24)
-        check_output_hash(self, "refresh.passage_metrics", metrics)
-        daily = conn.execute("SELECT %s FROM crossing_daily ORDER BY crossing_id, sensor_id, day, train_type" %
-                             stable_columns(conn, "crossing_daily", set())).fetchall()
-        self.assertGreater(len(daily), 0)
-        check_output_hash(self, "refresh.crossing_daily", daily)
+        check_refresh_outputs(self, conn)
         conn.close()
 
     def test_reference_set(self):

@@ -25,8 +25,8 @@ from unittest import mock
 
 import numpy as np
 
-from railcm_test_util import EXT, SOURCE_DIR, check_output_hash, synth_database
-from test_output_hashes import stable_columns
+from railcm_test_util import EXT, SOURCE_DIR, synth_database
+from test_output_hashes import check_refresh_outputs
 
 sys.path.insert(0, os.path.join(SOURCE_DIR, "python"))
 import railcm  # noqa: E402
@@ -271,13 +271,7 @@ class WithDatabase(unittest.TestCase):
         calls = []
         summary = railcm.refresh(conn, lambda done, total: calls.append(done), batch_size=5)
         self.assertEqual(calls, list(range(0, summary["done"], 5)) + [summary["done"]])
-        metrics = conn.execute("SELECT %s FROM passage_metrics ORDER BY passage_id" %
-                               stable_columns(conn, "passage_metrics", {"computed_at"})).fetchall()
-        self.assertGreaterEqual(len(metrics), 24)
-        check_output_hash(self, "refresh.passage_metrics", metrics)
-        daily = conn.execute("SELECT %s FROM crossing_daily ORDER BY crossing_id, sensor_id, day, train_type" %
-                             stable_columns(conn, "crossing_daily", set())).fetchall()
-        check_output_hash(self, "refresh.crossing_daily", daily)
+        check_refresh_outputs(self, conn)
         conn.close()
 
     def test_an_exception_in_progress_stops_the_refresh_and_is_raised(self):
